@@ -1,0 +1,34 @@
+"""cachetraj: UAV trajectory design jointly with content caching.
+
+Data (:class:`Instance`) -> Pyomo model (:func:`build_utd_model`) or heuristic ->
+:class:`Result` -> :func:`check` and reports.
+"""
+
+from cachetraj.check import Checked, check, check_result
+from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistance
+from cachetraj.errors import InputError, TourError
+from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.methods import METHODS, solve
+from cachetraj.models import add_subtour_cut, build_utd_model
+from cachetraj.result import Result
+
+__all__ = [
+    "BUDGET_TOL",
+    "METHODS",
+    "Checked",
+    "EuclideanTime",
+    "InputError",
+    "Instance",
+    "MatrixTime",
+    "Metric",
+    "Result",
+    "TourError",
+    "TsplibDistance",
+    "add_subtour_cut",
+    "build_utd_model",
+    "check",
+    "check_result",
+    "solve",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,140 @@
+"""Travel-time functions: how an instance turns locations into times.
+
+Every metric answers ``pairs(i, j)`` (element-wise times for index arrays) so that large
+instances can compute times on demand; ``matrix()`` builds, once, the dense matrix that the
+exact models and small-instance heuristics use. The rounding policy of each metric is part of
+its name and documented on the class, as in TSPLIB:
+
+=============  ===========================================================================
+``euclidean``  planar Euclidean distance divided by a speed, unrounded (minutes from km, km/h)
+``EUC_2D``     TSPLIB: Euclidean distance rounded to the nearest integer
+``ATT``        TSPLIB: pseudo-Euclidean distance, rounded up
+``GEO``        TSPLIB: geographical distance in km on the idealised sphere, truncated + 1
+``explicit``   a given matrix, used as it is
+=============  ===========================================================================
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+
+class Metric(ABC):
+    """Travel times between the locations of one instance."""
+
+    kind: str
+
+    def __init__(self, n: int):
+        self.n = n
+        self._matrix: np.ndarray | None = None
+
+    @abstractmethod
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Travel times from ``i[k]`` to ``j[k]`` for index arrays of one shape."""
+
+    def matrix(self) -> np.ndarray:
+        """The dense ``n x n`` travel-time matrix (computed once, read-only)."""
+        if self._matrix is None:
+            rows, cols = np.meshgrid(np.arange(self.n), np.arange(self.n), indexing="ij")
+            matrix = np.asarray(self.pairs(rows, cols), dtype=float)
+            np.fill_diagonal(matrix, 0.0)
+            matrix.setflags(write=False)
+            self._matrix = matrix
+        return self._matrix
+
+    def describe(self) -> str:
+        """A one-line statement of the distance and rounding policy."""
+        return self.kind
+
+
+class EuclideanTime(Metric):
+    """Unrounded planar Euclidean distance divided by a speed.
+
+    With coordinates in km and ``speed`` in km/h the times are minutes
+    (``60 * distance / speed``); with ``speed=None`` the distance itself is the time, as in
+    the KU Leuven orienteering benchmarks.
+    """
+
+    kind = "euclidean"
+
+    def __init__(self, coords: np.ndarray, speed_kmh: float | None = None):
+        super().__init__(len(coords))
+        self.coords = np.asarray(coords, dtype=float)
+        self.speed_kmh = speed_kmh
+        self._factor = 1.0 if speed_kmh is None else 60.0 / speed_kmh
+
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        delta = self.coords[i] - self.coords[j]
+        return self._factor * np.sqrt((delta**2).sum(axis=-1))
+
+    def describe(self) -> str:
+        if self.speed_kmh is None:
+            return "euclidean distance, unrounded"
+        return f"euclidean km / {self.speed_kmh:g} km/h, minutes, unrounded"
+
+
+class TsplibDistance(Metric):
+    """The TSPLIB95 integer distance functions ``EUC_2D``, ``CEIL_2D``, ``ATT`` and ``GEO``."""
+
+    KINDS = ("EUC_2D", "CEIL_2D", "ATT", "GEO")
+
+    def __init__(self, kind: str, coords: np.ndarray):
+        if kind not in self.KINDS:
+            raise ValueError(f"unknown TSPLIB edge weight type {kind!r}")
+        super().__init__(len(coords))
+        self.kind = kind
+        self.coords = np.asarray(coords, dtype=float)
+        if kind == "GEO":
+            self._latlon = _geo_radians(self.coords)
+
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        if self.kind == "GEO":
+            lat_i, lon_i = self._latlon[i, 0], self._latlon[i, 1]
+            lat_j, lon_j = self._latlon[j, 0], self._latlon[j, 1]
+            q1 = np.cos(lon_i - lon_j)
+            q2 = np.cos(lat_i - lat_j)
+            q3 = np.cos(lat_i + lat_j)
+            arg = np.clip(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0, 1.0)
+            dist = np.floor(6378.388 * np.arccos(arg) + 1.0)
+            return np.where(np.asarray(i) == np.asarray(j), 0.0, dist)
+        delta = self.coords[i] - self.coords[j]
+        squared = (delta**2).sum(axis=-1)
+        if self.kind == "EUC_2D":
+            return np.floor(np.sqrt(squared) + 0.5)
+        if self.kind == "CEIL_2D":
+            return np.ceil(np.sqrt(squared))
+        r = np.sqrt(squared / 10.0)
+        t = np.floor(r)
+        return np.where(t < r, t + 1.0, t)
+
+    def describe(self) -> str:
+        return f"TSPLIB {self.kind} integer distances"
+
+
+def _geo_radians(coords: np.ndarray) -> np.ndarray:
+    # TSPLIB's DDD.MM convention with its own truncated value of pi.
+    pi = 3.141592
+    degrees = np.trunc(coords)
+    minutes = coords - degrees
+    return pi * (degrees + 5.0 * minutes / 3.0) / 180.0
+
+
+class MatrixTime(Metric):
+    """An explicit travel-time matrix, used as given (it must be square and non-negative)."""
+
+    kind = "explicit"
+
+    def __init__(self, matrix: np.ndarray):
+        matrix = np.array(matrix, dtype=float)
+        super().__init__(len(matrix))
+        np.fill_diagonal(matrix, 0.0)
+        matrix.setflags(write=False)
+        self._matrix = matrix
+
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        return self._matrix[i, j]
+
+    def describe(self) -> str:
+        return "explicit matrix"

@@ -1,0 +1,204 @@
+"""The instance: locations with scores, a start and an end, travel times and a budget."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cachetraj.distances import EuclideanTime, MatrixTime, Metric
+from cachetraj.errors import InputError
+
+#: Absolute slack on the budget when a tour's length is compared with it. The benchmark
+#: optima do not move for budget changes of 1e-3, so this only absorbs float round-off.
+BUDGET_TOL = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class Instance:
+    """An orienteering (UTD) instance; immutable.
+
+    Parameters
+    ----------
+    ids
+        Location ids as the input names them (scenario ids, OPLib node numbers, ...).
+    scores
+        Score ``lambda_i`` of each location; the scores of start and end count once each.
+    metric
+        Travel times between locations (see :mod:`cachetraj.distances`).
+    budget
+        Flight-time budget ``D_max``, in the metric's unit.
+    start, end
+        Indices (not ids) of the start and end location. ``end == start`` is a closed tour,
+        the paper's case; otherwise the UAV flies a path from start to end.
+    coords
+        Planar coordinates for plots and spatial heuristics, if known.
+    name
+        A label used in reports.
+    """
+
+    ids: tuple[Hashable, ...]
+    scores: np.ndarray
+    metric: Metric
+    budget: float
+    start: int = 0
+    end: int = 0
+    coords: np.ndarray | None = None
+    name: str = ""
+    _index: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        scores = np.array(self.scores, dtype=float)
+        n = len(scores)
+        if len(self.ids) != n:
+            raise InputError(f"{len(self.ids)} ids for {n} scores", field="ids")
+        if n == 0:
+            raise InputError("an instance needs at least one location", field="ids")
+        index = {}
+        for position, location in enumerate(self.ids):
+            if location in index:
+                raise InputError(f"duplicate location id {location!r}", field="ids")
+            index[location] = position
+        bad = ~np.isfinite(scores)
+        if bad.any():
+            raise InputError(
+                f"location {self.ids[int(np.argmax(bad))]!r} has a score that is not a number",
+                field="score",
+            )
+        if (scores < 0).any():
+            first = int(np.argmax(scores < 0))
+            raise InputError(
+                f"location {self.ids[first]!r} has a negative score {scores[first]:g}",
+                field="score",
+            )
+        if self.metric.n != n:
+            raise InputError(f"travel times for {self.metric.n} locations, not {n}", field="times")
+        if not np.isfinite(self.budget) or self.budget < 0:
+            raise InputError(f"must be a non-negative number, got {self.budget!r}", field="budget")
+        for name in ("start", "end"):
+            value = getattr(self, name)
+            if not 0 <= value < n:
+                raise InputError(f"index {value} is not a location", field=name)
+        scores.setflags(write=False)
+        object.__setattr__(self, "scores", scores)
+        object.__setattr__(self, "budget", float(self.budget))
+        object.__setattr__(self, "_index", index)
+        if self.coords is not None:
+            coords = np.array(self.coords, dtype=float)
+            coords.setflags(write=False)
+            object.__setattr__(self, "coords", coords)
+
+    # -- constructors -------------------------------------------------------------------
+    @classmethod
+    def from_coordinates(
+        cls,
+        coords: np.ndarray | Sequence[Sequence[float]],
+        scores: Sequence[float],
+        *,
+        budget: float,
+        speed_kmh: float | None = None,
+        start: int = 0,
+        end: int | None = None,
+        ids: Sequence[Hashable] | None = None,
+        name: str = "",
+    ) -> Instance:
+        """Instance with unrounded Euclidean travel times (km and km/h give minutes).
+
+        With ``speed_kmh=None`` the distance itself is the travel time.
+        """
+        coords = np.asarray(coords, dtype=float)
+        if coords.ndim != 2 or coords.shape[1] != 2 or not np.isfinite(coords).all():
+            raise InputError("coordinates must be finite (x, y) pairs", field="coords")
+        if speed_kmh is not None and (not np.isfinite(speed_kmh) or speed_kmh <= 0):
+            raise InputError(f"must be a positive number, got {speed_kmh!r}", field="speed_kmh")
+        return cls(
+            ids=tuple(range(len(coords))) if ids is None else tuple(ids),
+            scores=np.asarray(scores, dtype=float),
+            metric=EuclideanTime(coords, speed_kmh),
+            budget=budget,
+            start=start,
+            end=start if end is None else end,
+            coords=coords,
+            name=name,
+        )
+
+    @classmethod
+    def from_matrix(
+        cls,
+        times: np.ndarray | Sequence[Sequence[float]],
+        scores: Sequence[float],
+        *,
+        budget: float,
+        start: int = 0,
+        end: int | None = None,
+        ids: Sequence[Hashable] | None = None,
+        coords: np.ndarray | None = None,
+        name: str = "",
+    ) -> Instance:
+        """Instance with an explicit (square, finite, non-negative) travel-time matrix."""
+        times = np.asarray(times, dtype=float)
+        if times.ndim != 2 or times.shape[0] != times.shape[1]:
+            raise InputError(f"must be a square matrix, got shape {times.shape}", field="times")
+        if not np.isfinite(times).all() or (times < 0).any():
+            raise InputError("must hold finite non-negative numbers", field="times")
+        return cls(
+            ids=tuple(range(len(times))) if ids is None else tuple(ids),
+            scores=np.asarray(scores, dtype=float),
+            metric=MatrixTime(times),
+            budget=budget,
+            start=start,
+            end=start if end is None else end,
+            coords=coords,
+            name=name,
+        )
+
+    # -- derived ------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of locations, start and end included."""
+        return len(self.ids)
+
+    @property
+    def closed(self) -> bool:
+        """Whether the tour returns to its start (``start == end``)."""
+        return self.start == self.end
+
+    @property
+    def times(self) -> np.ndarray:
+        """Dense travel-time matrix (built on first use; avoid for very large instances)."""
+        return self.metric.matrix()
+
+    @property
+    def fixed_score(self) -> float:
+        """Score every tour collects: that of the start and (if different) the end."""
+        if self.closed:
+            return float(self.scores[self.start])
+        return float(self.scores[self.start] + self.scores[self.end])
+
+    @property
+    def customers(self) -> np.ndarray:
+        """Indices of the optional locations (all but start and end)."""
+        mask = np.ones(self.n, dtype=bool)
+        mask[[self.start, self.end]] = False
+        return np.flatnonzero(mask)
+
+    def index(self, location: Hashable) -> int:
+        """Index of a location id; raises :class:`InputError` for an unknown id."""
+        try:
+            return self._index[location]
+        except KeyError:
+            raise InputError(f"{location!r} is not a location id", field="location") from None
+
+    def ids_of(self, indices: Sequence[int]) -> tuple[Hashable, ...]:
+        """Location ids of a sequence of indices."""
+        return tuple(self.ids[int(k)] for k in indices)
+
+    def with_budget(self, budget: float) -> Instance:
+        """The same instance with another budget (the travel-time matrix is shared)."""
+        return dataclasses.replace(self, budget=budget)
+
+    def with_scores(self, scores: Sequence[float]) -> Instance:
+        """The same instance with other scores (the travel-time matrix is shared)."""
+        return dataclasses.replace(self, scores=np.asarray(scores, dtype=float))

@@ -1,0 +1,153 @@
+"""The UTD (orienteering) model of the paper as a Pyomo ``ConcreteModel``.
+
+Directed-flow formulation with arc variables ``x[i, j]`` and visit variables ``y[i]``:
+
+* flow in = flow out = ``y[i]`` at every optional location;
+* closed tour (start = end): the start is left at most once and entered as often as left,
+  so the empty tour ``(s, s)`` is allowed; path (start != end): the start is left once and
+  never entered, the end entered once and never left;
+* ``sum d[i, j] x[i, j] <= budget``;
+* maximise ``sum score[i] y[i]`` (start and end are fixed visited; their score is constant).
+
+Subtour elimination uses the valid cut form of NOTES.md, not the paper's printed (wrong)
+one: for ``S`` avoiding start and end and ``k`` in ``S``,
+``sum_{i in S, j not in S} x[i, j] >= y[k]``. They live in ``model.subtour_cuts``, empty at
+build time and filled lazily by the solvers (:func:`add_subtour_cut`).
+
+Locations that fit in no tour (``d(s, i) + d(i, e) > budget``) keep their ``y`` fixed at 0
+and arcs that fit in no tour are not created, so the model stays exact while smaller.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+import pyomo.environ as pyo
+
+from cachetraj.instance import BUDGET_TOL, Instance
+
+
+def reachable(instance: Instance) -> np.ndarray:
+    """Boolean mask of the locations that some feasible tour can visit."""
+    times = instance.times
+    detour = times[instance.start] + times[:, instance.end]
+    mask = detour <= instance.budget + BUDGET_TOL
+    mask[[instance.start, instance.end]] = True
+    return mask
+
+
+def _arcs(instance: Instance, prune: bool) -> list[tuple[int, int]]:
+    times = instance.times
+    s, e, n = instance.start, instance.end, instance.n
+    ok = reachable(instance) if prune else np.ones(n, dtype=bool)
+    arcs = []
+    for i in np.flatnonzero(ok):
+        for j in np.flatnonzero(ok):
+            if i == j or (not instance.closed and (j == s or i == e)):
+                continue
+            if prune and times[s, i] + times[i, j] + times[j, e] > instance.budget + BUDGET_TOL:
+                continue
+            arcs.append((int(i), int(j)))
+    return arcs
+
+
+def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteModel:
+    """Build the UTD model of ``instance``.
+
+    Parameters
+    ----------
+    instance
+        The instance (its dense travel-time matrix is used).
+    prune
+        Drop arcs and fix visits that no tour within the budget can use (exact).
+
+    Returns
+    -------
+    pyomo.environ.ConcreteModel
+        Components: ``N`` (location indices), ``A`` (arcs), ``x``, ``y``, ``d``, ``score``,
+        ``flow_out``, ``flow_in``, ``start_once``, ``budget_limit``, ``subtour_cuts``
+        (empty), ``objective``. Plain attributes ``instance``, ``start``, ``end``,
+        ``arcs_out`` and ``arcs_in`` describe the graph for the cut separators.
+    """
+    s, e = instance.start, instance.end
+    arcs = _arcs(instance, prune)
+    times = instance.times
+    m = pyo.ConcreteModel(name=f"utd {instance.name}".strip())
+    m.instance = instance
+    m.start, m.end = s, e
+    m.N = pyo.Set(initialize=range(instance.n), ordered=True)
+    m.A = pyo.Set(initialize=arcs, dimen=2, ordered=True)
+    m.d = pyo.Param(m.A, initialize={(i, j): float(times[i, j]) for i, j in arcs})
+    m.score = pyo.Param(m.N, initialize=dict(enumerate(map(float, instance.scores))), mutable=True)
+    m.x = pyo.Var(m.A, domain=pyo.Binary)
+    m.y = pyo.Var(m.N, domain=pyo.Binary)
+
+    m.arcs_out = {i: [] for i in range(instance.n)}
+    m.arcs_in = {i: [] for i in range(instance.n)}
+    for i, j in arcs:
+        m.arcs_out[i].append(j)
+        m.arcs_in[j].append(i)
+
+    fixed = ~reachable(instance) if prune else np.zeros(instance.n, dtype=bool)
+    for i in m.N:
+        if i in (s, e):
+            m.y[i].fix(1)
+        elif fixed[i]:
+            m.y[i].fix(0)
+
+    def out_rule(m, i):
+        if i in (s, e):
+            return pyo.Constraint.Skip  # the start: start_once; a path's end has no arcs out
+        return sum(m.x[i, j] for j in m.arcs_out[i]) == m.y[i]
+
+    def in_rule(m, i):
+        if i == e and not instance.closed:
+            return sum(m.x[j, i] for j in m.arcs_in[i]) == 1
+        if i == s:
+            # closed tour: entered as often as left; path: never entered (no arcs created)
+            if not instance.closed:
+                return pyo.Constraint.Skip
+            return sum(m.x[j, i] for j in m.arcs_in[i]) == sum(m.x[i, j] for j in m.arcs_out[i])
+        return sum(m.x[j, i] for j in m.arcs_in[i]) == m.y[i]
+
+    m.flow_out = pyo.Constraint(m.N, rule=out_rule)
+    m.flow_in = pyo.Constraint(m.N, rule=in_rule)
+    leave = sum(m.x[s, j] for j in m.arcs_out[s])
+    if instance.closed:
+        m.start_once = pyo.Constraint(expr=leave <= 1)
+    else:
+        m.start_once = pyo.Constraint(expr=leave == 1)
+    m.budget_limit = pyo.Constraint(expr=sum(m.d[a] * m.x[a] for a in m.A) <= instance.budget)
+    m.subtour_cuts = pyo.ConstraintList()
+    m.objective = pyo.Objective(expr=sum(m.score[i] * m.y[i] for i in m.N), sense=pyo.maximize)
+    return m
+
+
+def add_subtour_cut(model: pyo.ConcreteModel, subset: Iterable[int], k: int):
+    """Add ``sum_{i in S, j not in S} x[i, j] >= y[k]`` to ``model.subtour_cuts``.
+
+    ``subset`` must avoid the start and the end and contain ``k``. Returns the new
+    constraint (so that persistent solvers can be told about it).
+    """
+    members = set(subset)
+    if model.start in members or model.end in members or k not in members:
+        raise ValueError("a subtour cut's set must avoid start and end and contain k")
+    leaving = [model.x[i, j] for i in members for j in model.arcs_out[i] if j not in members]
+    return model.subtour_cuts.add(sum(leaving) >= model.y[k])
+
+
+def tour_from_values(model: pyo.ConcreteModel, arc_values: dict) -> list[int]:
+    """Follow the arcs with value > 0.5 from the start; the start-to-end part of a solution."""
+    succ = {i: j for (i, j), v in arc_values.items() if v > 0.5}
+    tour = [model.start]
+    while True:
+        nxt = succ.get(tour[-1])
+        if nxt is None or (len(tour) > 1 and tour[-1] == model.end):
+            break
+        tour.append(nxt)
+        if nxt == model.end or len(tour) > len(succ) + 1:
+            break
+    if model.start == model.end and tour[-1] != model.end:
+        tour.append(model.end)  # empty closed tour
+    return tour

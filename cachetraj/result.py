@@ -1,0 +1,141 @@
+"""The result every method returns: a tour, its score and length, and how it was found."""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from cachetraj.instance import Instance
+
+Status = Literal["optimal", "feasible", "time_limit", "infeasible"]
+STATUSES: tuple[str, ...] = ("optimal", "feasible", "time_limit", "infeasible")
+
+
+@dataclass(frozen=True)
+class Result:
+    """Outcome of one solve.
+
+    Parameters
+    ----------
+    method
+        Name of the method that produced it (``"greedy"``, ``"exact"``, ...).
+    status
+        ``optimal`` (proven), ``feasible`` (a tour, no proof sought), ``time_limit`` (stopped
+        by the time limit: best tour so far, with ``bound``) or ``infeasible`` (no tour fits).
+    tour
+        Location ids from start to end (a closed tour repeats the start); empty if infeasible.
+    score
+        Collected score (the start's and end's scores included); for a caching solve, the
+        total reward.
+    length
+        Total travel time of the tour.
+    bound
+        Proven upper bound on the optimum, where the method has one.
+    runtime_s
+        Wall-clock time of the solve.
+    stats
+        Solver figures (rounds, cuts, nodes, ...).
+    cache
+        File ids on board, for a caching solve.
+    """
+
+    method: str
+    status: Status
+    tour: tuple[Hashable, ...]
+    score: float
+    length: float
+    bound: float | None = None
+    runtime_s: float = 0.0
+    stats: Mapping[str, Any] = field(default_factory=dict)
+    cache: tuple[Hashable, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"unknown status {self.status!r}")
+
+    @property
+    def gap(self) -> float | None:
+        """Relative gap ``(bound - score) / bound`` (0 when proven optimal), if bounded."""
+        if self.status == "optimal":
+            return 0.0
+        if self.bound is None or self.status == "infeasible":
+            return None
+        if self.bound <= 1e-9:
+            return 0.0
+        return max(0.0, (self.bound - self.score) / abs(self.bound))
+
+    @property
+    def visited(self) -> int:
+        """Number of distinct locations on the tour, start and end included."""
+        return len(set(self.tour))
+
+    @classmethod
+    def from_indices(
+        cls,
+        instance: Instance,
+        tour: Sequence[int],
+        *,
+        method: str,
+        status: Status,
+        score: float | None = None,
+        **fields: Any,
+    ) -> Result:
+        """Result for a tour given as instance indices.
+
+        The length is summed along the tour; ``score`` defaults to the summed scores of its
+        distinct locations (pass the method's own value, e.g. a caching reward, to override).
+        """
+        tour = [int(k) for k in tour]
+        if len(tour) >= 2:
+            steps = instance.metric.pairs(np.array(tour[:-1]), np.array(tour[1:]))
+            length = float(np.sum(steps))
+        else:
+            length = 0.0
+        if score is None:
+            score = float(instance.scores[sorted(set(tour))].sum()) if tour else 0.0
+        return cls(
+            method=method,
+            status=status,
+            tour=instance.ids_of(tour),
+            score=score,
+            length=length,
+            **fields,
+        )
+
+    @classmethod
+    def infeasible(cls, method: str, runtime_s: float = 0.0, **fields: Any) -> Result:
+        """Result stating that no tour fits the budget."""
+        return cls(
+            method=method,
+            status="infeasible",
+            tour=(),
+            score=0.0,
+            length=0.0,
+            runtime_s=runtime_s,
+            **fields,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict (numpy scalars converted)."""
+        return {
+            "method": self.method,
+            "status": self.status,
+            "score": _plain(self.score),
+            "tour": [_plain(k) for k in self.tour],
+            "length": _plain(self.length),
+            "visited": self.visited,
+            "bound": _plain(self.bound),
+            "gap": _plain(self.gap),
+            "runtime_s": _plain(self.runtime_s),
+            "cache": None if self.cache is None else [_plain(k) for k in self.cache],
+            "stats": {key: _plain(value) for key, value in self.stats.items()},
+        }
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
