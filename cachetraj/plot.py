@@ -1,0 +1,259 @@
+"""Plots as library functions: a tour map, a heatmap and the paper's four-panel figure.
+
+Every function draws with the object-oriented matplotlib API and returns what it drew on (an
+``Axes`` or a ``Figure``); none calls ``plt.show``, so they work under the ``Agg`` backend in
+scripts and tests. Save with ``ax.figure.savefig(path)`` or ``fig.savefig(path)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from cachetraj.instance import Instance
+from cachetraj.result import Result
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+#: Columns of a paper-experiment table (one row per run) and the panel each one fills.
+PAPER_PANELS: tuple[tuple[str, str], ...] = (
+    ("score", "collected score"),
+    ("runtime_s", "run time (s)"),
+    ("visited", "visited nodes"),
+    ("length", "journey time (min)"),
+)
+
+
+def _new_axes(ax: Axes | None, figsize: tuple[float, float]) -> Axes:
+    # A bare Figure (not pyplot) keeps plots free of global state and of any GUI backend.
+    if ax is not None:
+        return ax
+    return Figure(figsize=figsize, layout="constrained").add_subplot()
+
+
+def layout_coordinates(instance: Instance) -> np.ndarray:
+    """Planar positions of the locations: their coordinates, or an embedding of the times.
+
+    Instances given by a matrix have no coordinates; classical multidimensional scaling of
+    the (symmetrised) travel times places them so that plotted distances follow the times.
+    """
+    if instance.coords is not None:
+        return np.asarray(instance.coords, dtype=float)
+    times = np.asarray(instance.times, dtype=float)
+    squared = ((times + times.T) / 2.0) ** 2
+    n = len(squared)
+    centring = np.eye(n) - np.full((n, n), 1.0 / n)
+    gram = -0.5 * centring @ squared @ centring
+    values, vectors = np.linalg.eigh(gram)
+    top = np.argsort(values)[::-1][:2]
+    coords = vectors[:, top] * np.sqrt(np.clip(values[top], 0.0, None))
+    if coords.shape[1] < 2:
+        coords = np.column_stack([coords, np.zeros(n)])
+    return coords
+
+
+def plot_tour(
+    instance: Instance,
+    result: Result,
+    ax: Axes | None = None,
+    catalogue: Any = None,
+) -> Axes:
+    """Map of a tour: locations sized by score, the tour's hops, start/end, the cache.
+
+    Parameters
+    ----------
+    instance
+        The instance the result belongs to.
+    result
+        A solve's result; its ``tour`` (location ids) is drawn as arrows.
+    ax
+        Axes to draw on; a new figure is made if ``None``.
+    catalogue
+        The caching catalogue, if any: with it the cache box shows file sizes and the
+        capacity used.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on (``ax.figure.savefig(path)`` writes it).
+    """
+    ax = _new_axes(ax, (6.4, 6.0))
+    coords = layout_coordinates(instance)
+    scores = np.asarray(instance.scores, dtype=float)
+    top = scores.max() if scores.size and scores.max() > 0 else 1.0
+    sizes = 15.0 + 185.0 * scores / top
+    on_tour = np.zeros(instance.n, dtype=bool)
+    steps = [instance.index(location) for location in result.tour]
+    on_tour[steps] = True
+    ax.scatter(
+        coords[~on_tour, 0],
+        coords[~on_tour, 1],
+        s=sizes[~on_tour],
+        facecolors="none",
+        edgecolors="0.55",
+        linewidths=0.8,
+        label="not visited",
+    )
+    ax.scatter(
+        coords[on_tour, 0],
+        coords[on_tour, 1],
+        s=sizes[on_tour],
+        color="tab:blue",
+        alpha=0.8,
+        label="visited",
+    )
+    for a, b in zip(steps, steps[1:], strict=False):
+        ax.annotate(
+            "",
+            xy=coords[b],
+            xytext=coords[a],
+            arrowprops={"arrowstyle": "->", "color": "tab:blue", "lw": 1.1, "shrinkA": 3},
+        )
+    start, end = coords[instance.start], coords[instance.end]
+    ax.scatter(*start, marker="s", s=90, color="tab:red", zorder=5, label="start")
+    if not instance.closed:
+        ax.scatter(*end, marker="D", s=80, color="tab:green", zorder=5, label="end")
+    title = f"{result.method}: score {result.score:.4g}, time {result.length:.4g}"
+    if instance.budget:
+        title += f" / {instance.budget:.4g}"
+    ax.set_title(f"{instance.name + ' - ' if instance.name else ''}{title} ({result.status})")
+    if result.cache is not None:
+        ax.text(
+            0.02,
+            0.98,
+            _cache_text(result.cache, catalogue),
+            transform=ax.transAxes,
+            va="top",
+            ha="left",
+            fontsize=8,
+            family="monospace",
+            bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85},
+        )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="lower right", fontsize=8, markerscale=0.6)
+    return ax
+
+
+def _cache_text(cache: Sequence[Any], catalogue: Any, limit: int = 12) -> str:
+    sizes = _file_sizes(catalogue)
+    lines = [f"cache ({len(cache)} files)"]
+    for file in list(cache)[:limit]:
+        size = sizes.get(file)
+        lines.append(f"{file}" if size is None else f"{file}  size {size:g}")
+    if len(cache) > limit:
+        lines.append(f"... {len(cache) - limit} more")
+    capacity = getattr(catalogue, "capacity", None)
+    if sizes and capacity is not None:
+        used = sum(sizes.get(file, 0.0) for file in cache)
+        lines.append(f"used {used:g} of {float(capacity):g}")
+    return "\n".join(lines)
+
+
+def _file_sizes(catalogue: Any) -> dict[Any, float]:
+    if catalogue is None:
+        return {}
+    return {file: float(size) for file, size in zip(catalogue.files, catalogue.sizes, strict=True)}
+
+
+def plot_heatmap(
+    df: pd.DataFrame,
+    x: str,
+    y: str,
+    value: str,
+    ax: Axes | None = None,
+    *,
+    fmt: str = ".3g",
+    cmap: str = "viridis",
+) -> Axes:
+    """Heatmap of the mean of ``value`` over the grid ``x`` by ``y``, cells annotated.
+
+    Parameters
+    ----------
+    df
+        One row per run (e.g. a sweep's results); rows sharing ``(x, y)`` are averaged.
+    x, y
+        Columns for the horizontal and the vertical axis.
+    value
+        Column to colour by.
+    ax
+        Axes to draw on; a new figure is made if ``None``.
+    fmt
+        Format of the cell labels.
+    cmap
+        Matplotlib colour map.
+    """
+    for column in (x, y, value):
+        if column not in df.columns:
+            raise KeyError(f"no column {column!r}; columns are {', '.join(map(str, df.columns))}")
+    table = df.pivot_table(index=y, columns=x, values=value, aggfunc="mean").sort_index()
+    table = table.sort_index(axis=1)
+    ax = _new_axes(ax, (1.2 + 0.9 * table.shape[1], 1.2 + 0.6 * table.shape[0]))
+    data = table.to_numpy(dtype=float)
+    image = ax.imshow(data, origin="lower", aspect="auto", cmap=cmap)
+    ax.set_xticks(range(table.shape[1]), [f"{v:g}" for v in table.columns])
+    ax.set_yticks(range(table.shape[0]), [f"{v:g}" for v in table.index])
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    finite = data[np.isfinite(data)]
+    middle = (finite.min() + finite.max()) / 2.0 if finite.size else 0.0
+    for (row, col), cell in np.ndenumerate(data):
+        if np.isfinite(cell):
+            colour = "black" if cell > middle else "white"
+            ax.text(col, row, format(cell, fmt), ha="center", va="center", color=colour, fontsize=8)
+    ax.figure.colorbar(image, ax=ax, label=value)
+    return ax
+
+
+def plot_paper_figure(
+    df: pd.DataFrame,
+    *,
+    budget: str = "budget",
+    method: str = "method",
+    errors: str = "std",
+) -> Figure:
+    """The paper's Fig. 2: score, run time, visited nodes and journey time against ``D_max``.
+
+    Parameters
+    ----------
+    df
+        One row per run with columns ``budget``, ``method`` and those of
+        :data:`PAPER_PANELS` (``score``, ``runtime_s``, ``visited``, ``length``).
+    budget, method
+        Names of the budget and the method column.
+    errors
+        Error bars: ``"std"`` (spread over topologies) or ``"sem"`` (standard error of the
+        mean).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row of four panels, one line per method: mean with error bars.
+    """
+    if errors not in ("std", "sem"):
+        raise ValueError(f"errors must be 'std' or 'sem', got {errors!r}")
+    missing = [c for c in (budget, method, *(c for c, _ in PAPER_PANELS)) if c not in df.columns]
+    if missing:
+        raise KeyError(f"missing columns: {', '.join(missing)}")
+    fig = Figure(figsize=(16, 3.8), layout="constrained")
+    axes = fig.subplots(1, len(PAPER_PANELS))
+    for ax, (column, label) in zip(axes, PAPER_PANELS, strict=True):
+        for name, rows in df.groupby(method, sort=True):
+            stats = rows.groupby(budget)[column].agg(["mean", "std", "count"]).sort_index()
+            spread = stats["std"].fillna(0.0)
+            if errors == "sem":
+                spread = spread / np.sqrt(stats["count"])
+            ax.errorbar(
+                stats.index, stats["mean"], yerr=spread, marker="o", ms=4, capsize=3, label=name
+            )
+        ax.set_xlabel("$D_{max}$ (min)")
+        ax.set_title(label)
+        ax.grid(alpha=0.3)
+        if column == "runtime_s":
+            ax.set_yscale("log")
+    axes[0].legend()
+    return fig
