@@ -8,6 +8,7 @@ from cachetraj.check import Checked, check, check_result
 from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistance
 from cachetraj.errors import InputError, TourError
 from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.io import read_instance, read_kul, read_oplib
 from cachetraj.methods import METHODS, solve
 from cachetraj.models import add_subtour_cut, build_utd_model
 from cachetraj.result import Result
@@ -28,6 +29,9 @@ __all__ = [
     "build_utd_model",
     "check",
     "check_result",
+    "read_instance",
+    "read_kul",
+    "read_oplib",
     "solve",
 ]
 
