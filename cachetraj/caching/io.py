@@ -1,0 +1,258 @@
+"""Reading caching data: the CSV tables and a scenario's ``[caching]`` table.
+
+Formats
+-------
+files table
+    CSV with columns ``file,size`` (one row per file; ids distinct; sizes >= 0).
+popularity table
+    CSV with columns ``location,file,probability``; pairs not listed have probability 0.
+    Location ids are matched to the scenario's ids by their text, so ``7`` matches ``7``.
+``[caching]`` table of a scenario
+    ``capacity`` (size units) or ``capacity_fraction`` (of the catalogue's total size), and
+    either ``files`` + ``popularity`` (paths relative to the scenario) or ``zipf`` (an inline
+    table with ``files``, ``exponent``, ``locality``, ``seed``, ``sizes``; see
+    :func:`cachetraj.caching.zipf.zipf_catalogue`).
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Hashable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.zipf import zipf_catalogue
+from cachetraj.errors import InputError
+from cachetraj.instance import Instance
+
+TABLE_KEYS = ("capacity", "capacity_fraction", "files", "popularity", "zipf")
+ZIPF_KEYS = ("files", "exponent", "locality", "seed", "sizes")
+
+
+def _rows(path: Path, columns: Sequence[str]) -> list[tuple[int, dict[str, str]]]:
+    """Rows of a CSV file as (line number, row) with the required columns present."""
+    source = str(path)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as handle:
+            reader = csv.DictReader(handle)
+            header = [name.strip() for name in reader.fieldnames or []]
+            missing = [name for name in columns if name not in header]
+            if missing:
+                raise InputError(
+                    f"missing column(s) {', '.join(missing)}; found {', '.join(header) or 'none'}",
+                    source=source,
+                )
+            reader.fieldnames = header
+            rows = []
+            for row in reader:
+                if all(not (value or "").strip() for value in row.values()):
+                    continue  # blank line
+                rows.append((reader.line_num, {k: (row[k] or "").strip() for k in columns}))
+    except OSError as error:
+        raise InputError(f"cannot read: {error.strerror}", source=source) from None
+    return rows
+
+
+def _number(text: str, source: str, field: str, line: int) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value):
+        problem = f"line {line}: {text!r} is not a finite number"
+        raise InputError(problem, source=source, field=field)
+    return value
+
+
+def read_files(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
+    """File ids and sizes from a ``file,size`` CSV table."""
+    source = str(path)
+    ids: list[str] = []
+    sizes: list[float] = []
+    seen: set[str] = set()
+    for line, row in _rows(path, ("file", "size")):
+        file = row["file"]
+        if not file:
+            raise InputError(f"line {line}: empty file id", source=source, field="file")
+        if file in seen:
+            problem = f"line {line}: duplicate file id {file!r}"
+            raise InputError(problem, source=source, field="file")
+        size = _number(row["size"], source, "size", line)
+        if size < 0:
+            problem = f"line {line}: file {file!r} has a negative size {size:g}"
+            raise InputError(problem, source=source, field="size")
+        seen.add(file)
+        ids.append(file)
+        sizes.append(size)
+    if not ids:
+        raise InputError("no files listed", source=source)
+    return tuple(ids), np.array(sizes)
+
+
+def read_popularity(
+    path: Path, locations: Sequence[Hashable], files: Sequence[Hashable]
+) -> np.ndarray:
+    """Popularity matrix (locations x files) from a ``location,file,probability`` CSV table."""
+    source = str(path)
+    row_of = {str(location): i for i, location in enumerate(locations)}
+    column_of = {str(file): f for f, file in enumerate(files)}
+    matrix = np.zeros((len(locations), len(files)))
+    seen: set[tuple[int, int]] = set()
+    for line, row in _rows(path, ("location", "file", "probability")):
+        if row["location"] not in row_of:
+            raise InputError(
+                f"line {line}: location {row['location']!r} is not declared in the scenario",
+                source=source,
+                field="location",
+            )
+        if row["file"] not in column_of:
+            raise InputError(
+                f"line {line}: file {row['file']!r} is not declared in the files table",
+                source=source,
+                field="file",
+            )
+        i, f = row_of[row["location"]], column_of[row["file"]]
+        if (i, f) in seen:
+            raise InputError(
+                f"line {line}: location {row['location']!r} and file {row['file']!r} listed twice",
+                source=source,
+            )
+        seen.add((i, f))
+        value = _number(row["probability"], source, "probability", line)
+        if not 0 <= value <= 1:
+            raise InputError(
+                f"line {line}: probability {value:g} is outside [0, 1]",
+                source=source,
+                field="probability",
+            )
+        matrix[i, f] = value
+    return matrix
+
+
+def load_catalogue(
+    table: Mapping[str, Any],
+    base_dir: Path,
+    instance: Instance,
+    demand: np.ndarray,
+    source: str,
+) -> Catalogue:
+    """The catalogue a scenario's ``[caching]`` table describes.
+
+    Parameters
+    ----------
+    table
+        The parsed ``[caching]`` table (keys in :data:`TABLE_KEYS`).
+    base_dir
+        Folder that relative table paths start from (the scenario's).
+    instance
+        The scenario's instance (location ids and order).
+    demand
+        Demand per location, in instance order.
+    source
+        The scenario file, named in error messages.
+
+    Raises
+    ------
+    InputError
+        On an unknown key, a missing or contradictory setting, or bad table contents.
+    """
+    for key in table:
+        if key not in TABLE_KEYS:
+            raise InputError(
+                f"unknown key; expected one of {', '.join(TABLE_KEYS)}",
+                source=source,
+                field=f"caching.{key}",
+            )
+    capacity, fraction = _capacity(table, source)
+    if "zipf" in table:
+        if "files" in table or "popularity" in table:
+            raise InputError(
+                "give either zipf or files + popularity, not both", source=source, field="caching"
+            )
+        catalogue = _zipf(table["zipf"], instance, demand, capacity, fraction, source)
+    else:
+        paths = {}
+        for key in ("files", "popularity"):
+            if key not in table:
+                raise InputError(
+                    "missing (or give zipf = {...} instead of files + popularity)",
+                    source=source,
+                    field=f"caching.{key}",
+                )
+            if not isinstance(table[key], str):
+                raise InputError("must be a file path", source=source, field=f"caching.{key}")
+            paths[key] = Path(base_dir) / table[key]
+        files, sizes = read_files(paths["files"])
+        popularity = read_popularity(paths["popularity"], instance.ids, files)
+        if capacity is None:
+            capacity = fraction * float(sizes.sum())
+        catalogue = Catalogue(
+            files=files,
+            sizes=sizes,
+            capacity=capacity,
+            locations=instance.ids,
+            popularity=popularity,
+            demand=demand,
+            source=str(paths["popularity"]),
+        )
+    return catalogue
+
+
+def _capacity(table: Mapping[str, Any], source: str) -> tuple[float | None, float | None]:
+    has_absolute, has_fraction = "capacity" in table, "capacity_fraction" in table
+    if has_absolute == has_fraction:
+        raise InputError(
+            "give exactly one of capacity and capacity_fraction", source=source, field="caching"
+        )
+    key = "capacity" if has_absolute else "capacity_fraction"
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+        raise InputError(f"must be a number, got {value!r}", source=source, field=f"caching.{key}")
+    if value < 0 or (has_fraction and value > 1):
+        bounds = "in [0, 1]" if has_fraction else "non-negative"
+        raise InputError(f"must be {bounds}, got {value!r}", source=source, field=f"caching.{key}")
+    return (float(value), None) if has_absolute else (None, float(value))
+
+
+def _zipf(
+    spec: Any,
+    instance: Instance,
+    demand: np.ndarray,
+    capacity: float | None,
+    fraction: float | None,
+    source: str,
+) -> Catalogue:
+    if not isinstance(spec, Mapping):
+        problem = "must be a table such as { files = 100 }"
+        raise InputError(problem, source=source, field="caching.zipf")
+    for key in spec:
+        if key not in ZIPF_KEYS:
+            raise InputError(
+                f"unknown key; expected one of {', '.join(ZIPF_KEYS)}",
+                source=source,
+                field=f"caching.zipf.{key}",
+            )
+    if "files" not in spec:
+        raise InputError("missing", source=source, field="caching.zipf.files")
+    seed = spec.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        problem = f"must be a non-negative integer, got {seed!r}"
+        raise InputError(problem, source=source, field="caching.zipf.seed")
+    try:
+        return zipf_catalogue(
+            instance,
+            files=spec["files"],
+            exponent=spec.get("exponent", 0.8),
+            locality=spec.get("locality", 0.0),
+            sizes=spec.get("sizes", "equal"),
+            capacity=capacity,
+            capacity_fraction=0.0 if fraction is None else fraction,
+            seed=seed,
+            demand=demand,
+        )
+    except InputError as error:
+        field = f"caching.{error.field}" if error.field else "caching.zipf"
+        raise InputError(error.problem, source=source, field=field) from None
