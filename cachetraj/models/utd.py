@@ -99,29 +99,37 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
     def out_rule(m, i):
         if i in (s, e):
             return pyo.Constraint.Skip  # the start: start_once; a path's end has no arcs out
-        return sum(m.x[i, j] for j in m.arcs_out[i]) == m.y[i]
+        return _relation(sum(m.x[i, j] for j in m.arcs_out[i]) == m.y[i])
 
     def in_rule(m, i):
         if i == e and not instance.closed:
-            return sum(m.x[j, i] for j in m.arcs_in[i]) == 1
+            return _relation(sum(m.x[j, i] for j in m.arcs_in[i]) == 1)
         if i == s:
             # closed tour: entered as often as left; path: never entered (no arcs created)
             if not instance.closed:
                 return pyo.Constraint.Skip
-            return sum(m.x[j, i] for j in m.arcs_in[i]) == sum(m.x[i, j] for j in m.arcs_out[i])
-        return sum(m.x[j, i] for j in m.arcs_in[i]) == m.y[i]
+            entered = sum(m.x[j, i] for j in m.arcs_in[i])
+            return _relation(entered == sum(m.x[i, j] for j in m.arcs_out[i]))
+        return _relation(sum(m.x[j, i] for j in m.arcs_in[i]) == m.y[i])
 
     m.flow_out = pyo.Constraint(m.N, rule=out_rule)
     m.flow_in = pyo.Constraint(m.N, rule=in_rule)
     leave = sum(m.x[s, j] for j in m.arcs_out[s])
-    if instance.closed:
-        m.start_once = pyo.Constraint(expr=leave <= 1)
-    else:
-        m.start_once = pyo.Constraint(expr=leave == 1)
-    m.budget_limit = pyo.Constraint(expr=sum(m.d[a] * m.x[a] for a in m.A) <= instance.budget)
+    m.start_once = pyo.Constraint(rule=_relation(leave <= 1 if instance.closed else leave == 1))
+    length = sum(m.d[a] * m.x[a] for a in m.A)
+    m.budget_limit = pyo.Constraint(rule=_relation(length <= instance.budget))
     m.subtour_cuts = pyo.ConstraintList()
     m.objective = pyo.Objective(expr=sum(m.score[i] * m.y[i] for i in m.N), sense=pyo.maximize)
     return m
+
+
+def _relation(relation):
+    """A constraint rule's value: a sum over no arcs leaves a plain bool, which Pyomo refuses."""
+    if relation is True:
+        return pyo.Constraint.Skip
+    if relation is False:
+        return pyo.Constraint.Infeasible
+    return relation
 
 
 def add_subtour_cut(model: pyo.ConcreteModel, subset: Iterable[int], k: int):
