@@ -19,6 +19,7 @@ METHODS: dict[str, str] = {
     "brute-force": "cachetraj.solve.enumerate:solve_brute_force",
     "greedy": "cachetraj.heuristics.greedy:greedy",
     "greedy-added": "cachetraj.heuristics.greedy:greedy_added",
+    "greedy-2opt": "cachetraj.heuristics.local_search:greedy_2opt",
 }
 
 

@@ -1,0 +1,257 @@
+"""Tour neighbourhoods on a dense travel-time matrix, each evaluated in one numpy pass.
+
+A tour is an int array ``t`` of instance indices from start to end (``t[0] = t[-1]`` for a
+closed tour); hop ``h`` is ``(t[h], t[h + 1])``. Every function returns the best move of its
+neighbourhood, so a move costs a few vector operations on ``hops x hops`` or
+``candidates x hops`` arrays instead of a Python loop over pairs. The matrix need not be
+symmetric: reversing a segment is priced with prefix sums of both directions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cachetraj.instance import BUDGET_TOL
+
+#: Smallest length change that counts as an improvement (guards against float cycling).
+EPS = 1e-9
+
+
+@dataclass
+class TourData:
+    """The matrix and scores a search works on, plus facts derived once."""
+
+    times: np.ndarray
+    scores: np.ndarray
+    budget: float
+    symmetric: bool
+
+    @classmethod
+    def of(cls, times: np.ndarray, scores: np.ndarray, budget: float) -> TourData:
+        """Wrap a matrix, noting whether it is symmetric (then reversals cost nothing)."""
+        return cls(times, scores, budget, bool(np.allclose(times, times.T, rtol=0, atol=1e-12)))
+
+
+def length(data: TourData, t: np.ndarray) -> float:
+    """Total travel time of a tour."""
+    return float(data.times[t[:-1], t[1:]].sum())
+
+
+def best_two_opt(data: TourData, t: np.ndarray) -> tuple[float, int, int]:
+    """Best reversal of ``t[i + 1 : j + 1]``: ``(delta, i, j)``, ``delta >= 0`` if none helps."""
+    hops = len(t) - 1
+    if hops < 3:
+        return 0.0, 0, 0
+    times = data.times
+    head, tail = t[:-1], t[1:]
+    w = times[head, tail]
+    delta = times[np.ix_(head, head)] + times[np.ix_(tail, tail)] - w[:, None] - w[None, :]
+    if not data.symmetric:
+        forward = np.concatenate(([0.0], np.cumsum(w)))
+        backward = np.concatenate(([0.0], np.cumsum(times[tail, head])))
+        delta += backward[None, :-1] - backward[1:, None]
+        delta -= forward[None, :-1] - forward[1:, None]
+    delta[~_upper(hops, 2)] = np.inf
+    best = int(np.argmin(delta))
+    i, j = divmod(best, hops)
+    return float(delta[i, j]), i, j
+
+
+def apply_two_opt(t: np.ndarray, i: int, j: int) -> np.ndarray:
+    """The tour with ``t[i + 1 : j + 1]`` reversed."""
+    out = t.copy()
+    out[i + 1 : j + 1] = t[i + 1 : j + 1][::-1]
+    return out
+
+
+def best_or_opt(data: TourData, t: np.ndarray, max_segment: int = 3) -> tuple[float, tuple]:
+    """Best move of a segment of 1..``max_segment`` locations to another hop, maybe reversed.
+
+    Returns ``(delta, (i, size, j, reverse))``: the segment ``t[i : i + size]`` goes between
+    ``t[j]`` and ``t[j + 1]``; ``delta >= 0`` if no move shortens the tour.
+    """
+    hops = len(t) - 1
+    times = data.times
+    head, tail = t[:-1], t[1:]
+    w = times[head, tail]
+    best = (0.0, (0, 0, 0, False))
+    if not data.symmetric:
+        forward = np.concatenate(([0.0], np.cumsum(w)))
+        backward = np.concatenate(([0.0], np.cumsum(times[tail, head])))
+    hop_index = np.arange(hops)
+    for size in range(1, max_segment + 1):
+        first = np.arange(1, hops - size + 1)  # segment t[i : i + size], interior only
+        if len(first) == 0 or hops - 2 < 1:
+            break
+        last = first + size - 1
+        s0, s1 = t[first], t[last]
+        before, after = t[first - 1], t[last + 1]
+        gain = w[first - 1] + w[last] - times[before, after]
+        # invalid target hops: those touching the segment, i.e. j in [i - 1, i + size - 1]
+        blocked = (hop_index[None, :] >= first[:, None] - 1) & (hop_index[None, :] <= last[:, None])
+        forward_cost = times[np.ix_(head, s0)].T + times[np.ix_(s1, tail)] - w[None, :]
+        options = [(forward_cost, False)]
+        if size > 1:
+            reverse_cost = times[np.ix_(head, s1)].T + times[np.ix_(s0, tail)] - w[None, :]
+            if not data.symmetric:
+                inner = (backward[last] - backward[first]) - (forward[last] - forward[first])
+                reverse_cost = reverse_cost + inner[:, None]
+            options.append((reverse_cost, True))
+        for cost, reverse in options:
+            delta = cost - gain[:, None]
+            delta[blocked] = np.inf
+            flat = int(np.argmin(delta))
+            k, j = divmod(flat, hops)
+            if delta[k, j] < best[0]:
+                best = (float(delta[k, j]), (int(first[k]), size, j, reverse))
+    return best
+
+
+def apply_or_opt(t: np.ndarray, move: tuple) -> np.ndarray:
+    """The tour after an :func:`best_or_opt` move."""
+    i, size, j, reverse = move
+    segment = t[i : i + size]
+    if reverse:
+        segment = segment[::-1]
+    rest = np.concatenate((t[:i], t[i + size :]))
+    # hop j of the old tour is hop j of ``rest`` if it lies before the segment, else j - size
+    at = j + 1 if j < i else j + 1 - size
+    return np.concatenate((rest[:at], segment, rest[at:]))
+
+
+def shorten(data: TourData, t: np.ndarray, max_segment: int = 3) -> np.ndarray:
+    """Best-improvement 2-opt and Or-opt until neither shortens the tour."""
+    while True:
+        delta_2, i, j = best_two_opt(data, t)
+        delta_or, move = best_or_opt(data, t, max_segment)
+        if min(delta_2, delta_or) >= -EPS:
+            return t
+        t = apply_two_opt(t, i, j) if delta_2 <= delta_or else apply_or_opt(t, move)
+
+
+def insertion_costs(data: TourData, t: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """``cost[c, h]``: added time of inserting ``candidates[c]`` into hop ``h``."""
+    times = data.times
+    head, tail = t[:-1], t[1:]
+    return (
+        times[np.ix_(head, candidates)].T
+        + times[np.ix_(candidates, tail)]
+        - times[head, tail][None, :]
+    )
+
+
+def insert_greedily(
+    data: TourData,
+    t: np.ndarray,
+    open_: np.ndarray,
+    *,
+    noise: float = 0.0,
+    rng: np.random.Generator | None = None,
+) -> tuple[np.ndarray, bool]:
+    """Insert locations by best ratio score / added time (at its cheapest hop) while any fits.
+
+    ``open_`` is a boolean mask of the locations that may be inserted (updated in place). With
+    ``noise > 0`` each ratio is multiplied by a uniform factor in ``[1 - noise, 1 + noise]``
+    (drawn from ``rng``), for diversification. Returns the tour and whether it changed.
+    """
+    changed = False
+    total = length(data, t)
+    while True:
+        candidates = np.flatnonzero(open_)
+        if len(candidates) == 0:
+            return t, changed
+        cost = insertion_costs(data, t, candidates)
+        hop = np.argmin(cost, axis=1)
+        cheapest = cost[np.arange(len(candidates)), hop]
+        fits = cheapest <= data.budget - total + BUDGET_TOL
+        if not fits.any():
+            return t, changed
+        with np.errstate(divide="ignore"):
+            ratio = np.where(
+                cheapest > EPS, data.scores[candidates] / np.maximum(cheapest, EPS), np.inf
+            )
+        if noise > 0:
+            ratio = ratio * rng.uniform(1 - noise, 1 + noise, len(ratio))
+        ratio[~fits] = -np.inf
+        c = int(np.argmax(ratio))
+        node = candidates[c]
+        t = np.insert(t, hop[c] + 1, node)
+        total += float(cheapest[c])
+        open_[node] = False
+        changed = True
+
+
+def best_swap(
+    data: TourData, t: np.ndarray, open_: np.ndarray
+) -> tuple[tuple[float, float], tuple[int, int, int]] | None:
+    """Best exchange of a tour location for an open one that fits.
+
+    A move improves if it raises the score, or keeps it and shortens the tour. Returns
+    ``((score gain, length change), (position, node, hop))`` of the best one or ``None``:
+    the location at ``position`` leaves, ``node`` enters hop ``hop`` of the tour without it
+    (numbered as in the tour without it).
+    """
+    hops = len(t) - 1
+    candidates = np.flatnonzero(open_)
+    if hops < 2 or len(candidates) == 0:
+        return None
+    times, scores = data.times, data.scores
+    total = length(data, t)
+    positions = np.arange(1, hops)
+    leaving = t[positions]
+    before, after = t[positions - 1], t[positions + 1]
+    w = times[t[:-1], t[1:]]
+    saved = w[positions - 1] + w[positions] - times[before, after]  # per position
+    cost = insertion_costs(data, t, candidates)  # c x hops
+    # the cheapest hop not touching the leaving location: one of the three cheapest hops
+    k = min(3, hops)
+    top = np.argpartition(cost, k - 1, axis=1)[:, :k] if hops > k else np.argsort(cost, axis=1)
+    top_cost = np.take_along_axis(cost, top, axis=1)  # c x k
+    touching = (top[:, None, :] == positions[None, :, None] - 1) | (
+        top[:, None, :] == positions[None, :, None]
+    )  # c x positions x k
+    masked = np.where(touching, np.inf, top_cost[:, None, :])
+    choice = np.argmin(masked, axis=2)
+    elsewhere = np.take_along_axis(masked, choice[..., None], axis=2)[..., 0]
+    bridge = times[np.ix_(before, candidates)].T + times[np.ix_(candidates, after)]
+    bridge = bridge - times[before, after][None, :]  # into the new hop (before, after)
+    use_bridge = bridge < elsewhere
+    added = np.where(use_bridge, bridge, elsewhere)
+    change = added - saved[None, :]
+    gain = scores[candidates][:, None] - scores[leaving][None, :]
+    fits = total + change <= data.budget + BUDGET_TOL
+    improving = fits & ((gain > EPS) | ((np.abs(gain) <= EPS) & (change < -EPS)))
+    if not improving.any():
+        return None
+    # highest gain first, then the largest saving
+    key = np.where(improving, gain, -np.inf)
+    top_gain = key.max()
+    tied = improving & (gain >= top_gain - EPS)
+    c, p = np.unravel_index(np.argmin(np.where(tied, change, np.inf)), change.shape)
+    position = int(positions[p])
+    if use_bridge[c, p]:
+        hop = position - 1
+    else:
+        hop = int(top[c, choice[c, p]])
+        if hop > position:
+            hop -= 1
+    return (float(gain[c, p]), float(change[c, p])), (position, int(candidates[c]), hop)
+
+
+def apply_swap(t: np.ndarray, move: tuple[int, int, int]) -> np.ndarray:
+    """The tour after a :func:`best_swap` move."""
+    position, node, hop = move
+    rest = np.delete(t, position)
+    return np.insert(rest, hop + 1, node)
+
+
+_UPPER: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _upper(size: int, k: int) -> np.ndarray:
+    key = (size, k)
+    if key not in _UPPER:
+        _UPPER[key] = np.triu(np.ones((size, size), dtype=bool), k)
+    return _UPPER[key]
