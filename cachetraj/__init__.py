@@ -7,6 +7,7 @@ Data (:class:`Instance`) -> Pyomo model (:func:`build_utd_model`) or heuristic -
 from cachetraj.check import Checked, check, check_result
 from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistance
 from cachetraj.errors import InputError, TourError
+from cachetraj.generate import paper_instance
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.io import read_instance, read_kul, read_oplib
 from cachetraj.methods import METHODS, solve
@@ -29,6 +30,7 @@ __all__ = [
     "build_utd_model",
     "check",
     "check_result",
+    "paper_instance",
     "read_instance",
     "read_kul",
     "read_oplib",
