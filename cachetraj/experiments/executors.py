@@ -1,0 +1,171 @@
+"""Where runs execute: local processes or a Dask cluster, behind one interface.
+
+An executor applies a module-level function to run specs (plain dicts) and yields the rows in
+the order they finish. At most ``window`` runs are in flight at a time, so a sweep of
+thousands of runs neither floods the scheduler nor loses more than the in-flight runs when it
+is killed. Dask is imported only when a :class:`DaskExecutor` is made.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from cachetraj.errors import InputError
+
+Row = dict[str, Any]
+Spec = dict[str, Any]
+
+
+class Executor(ABC):
+    """Runs ``fn(spec) -> row`` for many specs; use as a context manager."""
+
+    #: number of runs that can execute at once
+    workers: int
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @abstractmethod
+    def submit(self, fn: Callable[[Spec], Row], spec: Spec) -> Any:
+        """Start one run; returns a future (``result()`` gives the row)."""
+
+    @abstractmethod
+    def map_unordered(self, fn: Callable[[Spec], Row], specs: Iterable[Spec]) -> Iterator[Row]:
+        """Rows of ``fn`` over ``specs``, as they finish; an exception in a run is re-raised."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Release the workers."""
+
+    @property
+    def window(self) -> int:
+        """Runs kept in flight: enough to keep every worker busy between completions."""
+        return 2 * self.workers
+
+
+class LocalExecutor(Executor):
+    """Runs on local worker processes (``workers=1``: in this process, no pool).
+
+    Parameters
+    ----------
+    workers
+        Number of processes; ``None`` means ``os.cpu_count()``.
+    """
+
+    def __init__(self, workers: int | None = None):
+        workers = (os.cpu_count() or 1) if workers is None else workers
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise InputError(f"must be a positive integer, got {workers!r}", field="workers")
+        self.workers = workers
+        self._pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+
+    def submit(self, fn: Callable[[Spec], Row], spec: Spec) -> Any:
+        if self._pool is None:
+            return _Done(fn(spec))
+        return self._pool.submit(fn, spec)
+
+    def map_unordered(self, fn: Callable[[Spec], Row], specs: Iterable[Spec]) -> Iterator[Row]:
+        if self._pool is None:
+            for spec in specs:
+                yield fn(spec)
+            return
+        pending: set = set()
+        specs = iter(specs)
+        try:
+            while True:
+                for spec in specs:
+                    pending.add(self._pool.submit(fn, spec))
+                    if len(pending) >= self.window:
+                        break
+                if not pending:
+                    return
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+        finally:
+            for future in pending:
+                future.cancel()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor(Executor):
+    """Runs on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    address
+        Scheduler address (``tcp://host:8786``), or a ``distributed.Client`` /
+        ``LocalCluster`` to use as it is.
+    """
+
+    def __init__(self, address: Any):
+        try:
+            import distributed
+        except ImportError:
+            raise InputError(
+                "needs Dask: pip install 'cachetraj[dask]'", field="--scheduler"
+            ) from None
+        self._distributed = distributed
+        self._own_client = not isinstance(address, distributed.Client)
+        try:
+            self.client = distributed.Client(address) if self._own_client else address
+        except (OSError, TimeoutError, ValueError) as error:
+            raise InputError(
+                f"cannot reach the scheduler {address!r}: {error}", field="--scheduler"
+            ) from None
+        self.workers = max(1, sum(self.client.nthreads().values()))
+
+    def submit(self, fn: Callable[[Spec], Row], spec: Spec) -> Any:
+        # pure=False: a spec is one run to execute, not a value Dask may share between keys.
+        return self.client.submit(fn, spec, pure=False)
+
+    def map_unordered(self, fn: Callable[[Spec], Row], specs: Iterable[Spec]) -> Iterator[Row]:
+        specs = iter(specs)
+        first = [self.submit(fn, spec) for spec in itertools.islice(specs, self.window)]
+        if not first:
+            return
+        running = self._distributed.as_completed(first)
+        try:
+            for future in running:
+                row = future.result()
+                future.release()
+                for spec in specs:
+                    running.add(self.submit(fn, spec))
+                    break
+                yield row
+        finally:
+            for future in list(running.futures):
+                future.cancel()
+
+    def close(self) -> None:
+        if self._own_client:
+            self.client.close()
+
+
+class _Done:
+    """A finished future, for the in-process executor."""
+
+    def __init__(self, value: Row):
+        self._value = value
+
+    def result(self) -> Row:
+        return self._value
+
+
+def make_executor(workers: int | None = None, scheduler: Any = None) -> Executor:
+    """The executor the CLI options ask for: Dask when given a scheduler, else local."""
+    if scheduler is not None:
+        return DaskExecutor(scheduler)
+    return LocalExecutor(workers)
