@@ -232,7 +232,8 @@ def plot_paper_figure(
     Returns
     -------
     matplotlib.figure.Figure
-        One row of four panels, one line per method: mean with error bars.
+        One row of four panels, one line per method: mean with error bars (on the log-scaled
+        run-time panel the lower bar stops at the fastest run).
     """
     if errors not in ("std", "sem"):
         raise ValueError(f"errors must be 'std' or 'sem', got {errors!r}")
@@ -243,12 +244,22 @@ def plot_paper_figure(
     axes = fig.subplots(1, len(PAPER_PANELS))
     for ax, (column, label) in zip(axes, PAPER_PANELS, strict=True):
         for name, rows in df.groupby(method, sort=True):
-            stats = rows.groupby(budget)[column].agg(["mean", "std", "count"]).sort_index()
+            stats = rows.groupby(budget)[column].agg(["mean", "std", "count", "min"]).sort_index()
             spread = stats["std"].fillna(0.0)
             if errors == "sem":
                 spread = spread / np.sqrt(stats["count"])
+            lower = spread
+            if column == "runtime_s":
+                # a log axis cannot show a bar below zero: stop it at the fastest run
+                lower = np.minimum(spread, stats["mean"] - stats["min"])
             ax.errorbar(
-                stats.index, stats["mean"], yerr=spread, marker="o", ms=4, capsize=3, label=name
+                stats.index,
+                stats["mean"],
+                yerr=[lower, spread],
+                marker="o",
+                ms=4,
+                capsize=3,
+                label=name,
             )
         ax.set_xlabel("$D_{max}$ (min)")
         ax.set_title(label)

@@ -1,0 +1,190 @@
+"""The ``sweep`` and ``reproduce`` subcommands of the ``cachetraj`` CLI.
+
+:func:`register` adds them to the main parser's subparsers; each sets ``func`` to a handler
+that takes the parsed arguments and returns the exit status.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from cachetraj.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``sweep`` and ``reproduce`` to the CLI's subparsers."""
+    sweep = subparsers.add_parser(
+        "sweep",
+        help="run a grid of scenario parameters (resumable; local processes or Dask)",
+        description="Run every combination of a sweep file's [grid], one row per run, "
+        "appended to a CSV as runs finish; started again, it skips the finished runs.",
+    )
+    sweep.add_argument("sweep_file", metavar="SWEEP.toml", type=Path)
+    sweep.add_argument(
+        "--out", type=Path, help="results CSV or .parquet (default: <sweep name>-results.csv)"
+    )
+    _add_execution(sweep)
+    sweep.set_defaults(func=cmd_sweep)
+
+    reproduce = subparsers.add_parser(
+        "reproduce",
+        help="the paper's experiment: fig2 or table1 (greedy vs optimal)",
+        description="Reproduce the paper's Fig. 2 (four panels vs D_max) or Table I (run "
+        "times at 80 nodes), greedy against the exact optimum, on the paper's instances.",
+    )
+    reproduce.add_argument("what", choices=("fig2", "table1"))
+    reproduce.add_argument(
+        "--topologies", type=int, help="number of topologies (default: fig2 100, table1 1)"
+    )
+    reproduce.add_argument("--n", type=int, help="nodes besides the depot (fig2 50, table1 80)")
+    reproduce.add_argument(
+        "--budgets", type=_budgets, default="2,4,6,8,10,12,14,16", help="D_max list, minutes"
+    )
+    reproduce.add_argument(
+        "--time-limit",
+        type=float,
+        default=7200.0,
+        help="seconds per exact solve (default 7200, the paper's cap)",
+    )
+    reproduce.add_argument("--engine", help="exact engine (default: the exact method's)")
+    reproduce.add_argument(
+        "--greedy",
+        choices=("greedy", "greedy-added"),
+        default="greedy",
+        help="the paper's pseudo-code (greedy) or its text (greedy-added)",
+    )
+    reproduce.add_argument(
+        "--out", type=Path, default=Path("reproduce"), help="output folder (default: reproduce)"
+    )
+    _add_execution(reproduce, default_workers=1)
+    reproduce.set_defaults(func=cmd_reproduce)
+
+
+def _add_execution(parser: argparse.ArgumentParser, default_workers: int | None = None) -> None:
+    default = "one per CPU" if default_workers is None else str(default_workers)
+    parser.add_argument(
+        "--workers", type=int, default=default_workers, help=f"local processes ({default})"
+    )
+    parser.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler, e.g. tcp://host:8786")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--resume",
+        dest="force",
+        action="store_false",
+        help="continue the runs in the output file (default)",
+    )
+    mode.add_argument(
+        "--force", action="store_true", help="discard the output file, even another sweep's"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _budgets(text: str) -> list[float]:
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        problem = f"not a comma-separated list of numbers: {text!r}"
+        raise argparse.ArgumentTypeError(problem) from None
+    if not values or any(v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"need non-negative budgets, got {text!r}")
+    return values
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``cachetraj sweep``: validate the file, then run what is not done yet."""
+    from cachetraj.experiments.sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep_file)
+    out = args.out or Path(f"{sweep.name}-results.csv")
+    started = time.perf_counter()
+    frame = run_sweep(
+        sweep,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        force=args.force,
+        progress=not args.quiet,
+    )
+    wall = time.perf_counter() - started
+    print(f"{len(frame)} runs of {len(sweep.runs)} in {out} ({wall:.1f} s)")
+    print(frame["status"].value_counts().to_string())
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``cachetraj reproduce fig2|table1``: run the paper's sweep, write CSVs and the figure."""
+    from cachetraj.experiments import paper
+    from cachetraj.experiments.sweep import run_sweep
+
+    defaults = {"fig2": (100, 50), "table1": (1, 80)}[args.what]
+    topologies = args.topologies if args.topologies is not None else defaults[0]
+    n = args.n if args.n is not None else defaults[1]
+    if topologies < 1:
+        raise InputError(f"must be at least 1, got {topologies}", field="--topologies")
+    if n < 1:
+        raise InputError(f"must be at least 1, got {n}", field="--n")
+    if args.time_limit <= 0:
+        raise InputError(f"must be positive, got {args.time_limit:g}", field="--time-limit")
+    if args.engine is not None:
+        _check_engine(args.engine)
+    sweep = paper.paper_sweep(
+        args.what,
+        n=n,
+        topologies=topologies,
+        budgets=args.budgets,
+        time_limit=args.time_limit,
+        engine=args.engine,
+        greedy=args.greedy,
+    )
+    runs_path = args.out / f"{args.what}-runs.csv"
+    started = time.perf_counter()
+    runs = run_sweep(
+        sweep,
+        runs_path,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        force=args.force,
+        progress=not args.quiet,
+    )
+    wall = time.perf_counter() - started
+    written = paper.write_outputs(args.what, runs, args.out)
+    if args.what == "fig2":
+        print(paper.format_fig2(paper.fig2_summary(runs), heuristic=args.greedy))
+    else:
+        print(paper.format_table1(paper.table1(runs)))
+    print(
+        f"\n{len(runs)} runs ({topologies} topologies x {len(args.budgets)} budgets x 2) "
+        f"in {wall:.1f} s"
+    )
+    for path in (runs_path, *written.values()):
+        print(f"wrote {path}")
+    return 0
+
+
+def _check_engine(engine: str) -> None:
+    from cachetraj.solve.exact import ENGINES
+
+    if engine not in ENGINES:
+        raise InputError(
+            f"unknown engine {engine!r}; choose one of {', '.join(sorted(ENGINES))}",
+            field="--engine",
+        )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run these subcommands on their own (the ``cachetraj`` CLI registers them too)."""
+    parser = argparse.ArgumentParser(prog="cachetraj")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as error:
+        print(f"cachetraj: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
