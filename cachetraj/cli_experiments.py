@@ -74,6 +74,7 @@ def _add_execution(parser: argparse.ArgumentParser, default_workers: int | None 
         "--resume",
         dest="force",
         action="store_false",
+        default=False,
         help="continue the runs in the output file (default)",
     )
     mode.add_argument(

@@ -106,11 +106,12 @@ class DaskExecutor(Executor):
     Parameters
     ----------
     address
-        Scheduler address (``tcp://host:8786``), or a ``distributed.Client`` /
-        ``LocalCluster`` to use as it is.
+        Scheduler address (``tcp://host:8786``), or a ``distributed.Client`` to use as it is.
+    timeout
+        Seconds to wait for the scheduler.
     """
 
-    def __init__(self, address: Any):
+    def __init__(self, address: Any, *, timeout: float = 30.0):
         try:
             import distributed
         except ImportError:
@@ -120,7 +121,9 @@ class DaskExecutor(Executor):
         self._distributed = distributed
         self._own_client = not isinstance(address, distributed.Client)
         try:
-            self.client = distributed.Client(address) if self._own_client else address
+            self.client = (
+                distributed.Client(address, timeout=timeout) if self._own_client else address
+            )
         except (OSError, TimeoutError, ValueError) as error:
             raise InputError(
                 f"cannot reach the scheduler {address!r}: {error}", field="--scheduler"
