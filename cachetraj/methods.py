@@ -20,6 +20,7 @@ METHODS: dict[str, str] = {
     "greedy": "cachetraj.heuristics.greedy:greedy",
     "greedy-added": "cachetraj.heuristics.greedy:greedy_added",
     "greedy-2opt": "cachetraj.heuristics.local_search:greedy_2opt",
+    "heuristic": "cachetraj.heuristics.ils:heuristic",
 }
 
 

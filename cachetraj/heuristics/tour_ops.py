@@ -39,18 +39,19 @@ def length(data: TourData, t: np.ndarray) -> float:
     return float(data.times[t[:-1], t[1:]].sum())
 
 
-def best_two_opt(data: TourData, t: np.ndarray) -> tuple[float, int, int]:
-    """Best reversal of ``t[i + 1 : j + 1]``: ``(delta, i, j)``, ``delta >= 0`` if none helps."""
+def best_two_opt(data: TourData, t: np.ndarray, sub: np.ndarray | None = None):
+    """Best reversal of ``t[i + 1 : j + 1]``: ``(delta, i, j)``, ``delta >= 0`` if none helps.
+
+    ``sub`` is ``times[t][:, t]`` if the caller has it already.
+    """
     hops = len(t) - 1
     if hops < 3:
         return 0.0, 0, 0
-    times = data.times
-    head, tail = t[:-1], t[1:]
-    w = times[head, tail]
-    delta = times[np.ix_(head, head)] + times[np.ix_(tail, tail)] - w[:, None] - w[None, :]
+    sub = data.times[np.ix_(t, t)] if sub is None else sub
+    w = np.diagonal(sub, 1)
+    delta = sub[:-1, :-1] + sub[1:, 1:] - w[:, None] - w[None, :]
     if not data.symmetric:
-        forward = np.concatenate(([0.0], np.cumsum(w)))
-        backward = np.concatenate(([0.0], np.cumsum(times[tail, head])))
+        forward, backward = _prefix_sums(sub)
         delta += backward[None, :-1] - backward[1:, None]
         delta -= forward[None, :-1] - forward[1:, None]
     delta[~_upper(hops, 2)] = np.inf
@@ -66,46 +67,44 @@ def apply_two_opt(t: np.ndarray, i: int, j: int) -> np.ndarray:
     return out
 
 
-def best_or_opt(data: TourData, t: np.ndarray, max_segment: int = 3) -> tuple[float, tuple]:
+def best_or_opt(
+    data: TourData, t: np.ndarray, max_segment: int = 3, sub: np.ndarray | None = None
+) -> tuple[float, tuple]:
     """Best move of a segment of 1..``max_segment`` locations to another hop, maybe reversed.
 
     Returns ``(delta, (i, size, j, reverse))``: the segment ``t[i : i + size]`` goes between
     ``t[j]`` and ``t[j + 1]``; ``delta >= 0`` if no move shortens the tour.
     """
     hops = len(t) - 1
-    times = data.times
-    head, tail = t[:-1], t[1:]
-    w = times[head, tail]
+    sub = data.times[np.ix_(t, t)] if sub is None else sub
+    w = np.diagonal(sub, 1)
     best = (0.0, (0, 0, 0, False))
     if not data.symmetric:
-        forward = np.concatenate(([0.0], np.cumsum(w)))
-        backward = np.concatenate(([0.0], np.cumsum(times[tail, head])))
-    hop_index = np.arange(hops)
+        forward, backward = _prefix_sums(sub)
     for size in range(1, max_segment + 1):
-        first = np.arange(1, hops - size + 1)  # segment t[i : i + size], interior only
-        if len(first) == 0 or hops - 2 < 1:
+        count = hops - size  # segments t[k + 1 : k + 1 + size], k = 0 .. count - 1
+        if count < 1:
             break
-        last = first + size - 1
-        s0, s1 = t[first], t[last]
-        before, after = t[first - 1], t[last + 1]
-        gain = w[first - 1] + w[last] - times[before, after]
-        # invalid target hops: those touching the segment, i.e. j in [i - 1, i + size - 1]
-        blocked = (hop_index[None, :] >= first[:, None] - 1) & (hop_index[None, :] <= last[:, None])
-        forward_cost = times[np.ix_(head, s0)].T + times[np.ix_(s1, tail)] - w[None, :]
+        # removing the segment joins t[k] to t[k + size + 1]
+        gain = w[:count] + w[size:hops] - np.diagonal(sub, size + 1)
+        forward_cost = sub[:hops, 1 : count + 1].T + sub[size:hops, 1:] - w[None, :]
         options = [(forward_cost, False)]
         if size > 1:
-            reverse_cost = times[np.ix_(head, s1)].T + times[np.ix_(s0, tail)] - w[None, :]
+            reverse_cost = sub[:hops, size:hops].T + sub[1 : count + 1, 1:] - w[None, :]
             if not data.symmetric:
+                first = np.arange(1, count + 1)
+                last = first + size - 1
                 inner = (backward[last] - backward[first]) - (forward[last] - forward[first])
                 reverse_cost = reverse_cost + inner[:, None]
             options.append((reverse_cost, True))
+        blocked = _band(count, hops, size)
         for cost, reverse in options:
             delta = cost - gain[:, None]
             delta[blocked] = np.inf
             flat = int(np.argmin(delta))
             k, j = divmod(flat, hops)
             if delta[k, j] < best[0]:
-                best = (float(delta[k, j]), (int(first[k]), size, j, reverse))
+                best = (float(delta[k, j]), (k + 1, size, j, reverse))
     return best
 
 
@@ -124,8 +123,9 @@ def apply_or_opt(t: np.ndarray, move: tuple) -> np.ndarray:
 def shorten(data: TourData, t: np.ndarray, max_segment: int = 3) -> np.ndarray:
     """Best-improvement 2-opt and Or-opt until neither shortens the tour."""
     while True:
-        delta_2, i, j = best_two_opt(data, t)
-        delta_or, move = best_or_opt(data, t, max_segment)
+        sub = data.times[np.ix_(t, t)]
+        delta_2, i, j = best_two_opt(data, t, sub)
+        delta_or, move = best_or_opt(data, t, max_segment, sub)
         if min(delta_2, delta_or) >= -EPS:
             return t
         t = apply_two_opt(t, i, j) if delta_2 <= delta_or else apply_or_opt(t, move)
@@ -247,7 +247,24 @@ def apply_swap(t: np.ndarray, move: tuple[int, int, int]) -> np.ndarray:
     return np.insert(rest, hop + 1, node)
 
 
+def _prefix_sums(sub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    # cumulative hop times along the tour, forwards and against its direction
+    forward = np.concatenate(([0.0], np.cumsum(np.diagonal(sub, 1))))
+    backward = np.concatenate(([0.0], np.cumsum(np.diagonal(sub, -1))))
+    return forward, backward
+
+
 _UPPER: dict[tuple[int, int], np.ndarray] = {}
+_BAND: dict[tuple[int, int, int], np.ndarray] = {}
+
+
+def _band(count: int, hops: int, size: int) -> np.ndarray:
+    # hops j touching segment k (t[k + 1 : k + 1 + size]): k <= j <= k + size
+    key = (count, hops, size)
+    if key not in _BAND:
+        offset = np.arange(hops)[None, :] - np.arange(count)[:, None]
+        _BAND[key] = (offset >= 0) & (offset <= size)
+    return _BAND[key]
 
 
 def _upper(size: int, k: int) -> np.ndarray:

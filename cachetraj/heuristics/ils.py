@@ -1,0 +1,176 @@
+"""``heuristic``: iterated local search for the orienteering problem (closed tours and paths).
+
+Each iteration perturbs the current tour (removes a random segment or random locations),
+repairs it by noisy ratio insertion that keeps the removed locations out, and descends to a
+local optimum of :func:`~cachetraj.heuristics.local_search.improve` (insertion, 2-opt,
+Or-opt, exchanges). A tour replaces the current one if its score is not lower; after a run of
+iterations without a new best the search restarts from the best tour. Perturbations grow
+with the number of iterations since the last new best.
+
+Determinism: every random choice comes from ``numpy.random.default_rng(seed)``, so the same
+seed and the same number of iterations give the same tour. A wall-clock limit makes the
+number of iterations depend on the machine; pass ``max_iterations`` (tests do) for a result
+that depends on the seed alone.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Hashable, Sequence
+
+import numpy as np
+
+from cachetraj.check import check
+from cachetraj.errors import InputError, TourError
+from cachetraj.heuristics import tour_ops
+from cachetraj.heuristics.greedy import greedy_tour
+from cachetraj.heuristics.local_search import improve, open_mask
+from cachetraj.heuristics.tour_ops import TourData
+from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.result import Result
+
+#: Time limit when none is given (and no iteration budget either).
+DEFAULT_TIME_LIMIT = 0.5
+#: Above this many locations the dense-matrix search gives way to :mod:`.large`.
+DENSE_LIMIT = 1500
+#: Iterations without a new best before the search goes back to the best tour.
+RESTART_AFTER = 40
+#: Record-to-record acceptance: a tour within this fraction of the best score may replace
+#: the current one.
+ACCEPT = 0.97
+#: Relative noise on the insertion ratios when a perturbed tour is repaired.
+NOISE = 0.3
+
+
+def heuristic(
+    instance: Instance,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    max_iterations: int | None = None,
+    initial: Sequence[Hashable] | None = None,
+    **_,
+) -> Result:
+    """Best tour found by iterated local search within the time or iteration budget.
+
+    Parameters
+    ----------
+    instance
+        The instance (closed tour or path).
+    time_limit
+        Wall-clock seconds. ``None``: :data:`DEFAULT_TIME_LIMIT`, or no limit if
+        ``max_iterations`` is given.
+    seed
+        Seed of every random choice.
+    max_iterations
+        Number of perturbation rounds (``None``: until the time limit).
+    initial
+        A feasible tour (location ids, start to end) to start from, e.g. the tour of an
+        earlier solve with other scores; by default the paper's greedy (added-time utility).
+
+    Returns
+    -------
+    Result
+        Status ``feasible`` (no bound), or ``infeasible`` if even ``(start, end)`` is over the
+        budget. ``stats`` holds the iterations run and the one that found the best tour.
+    """
+    began = time.perf_counter()
+    if time_limit is None and max_iterations is None:
+        time_limit = DEFAULT_TIME_LIMIT
+    deadline = np.inf if time_limit is None else began + time_limit
+    if instance.n > DENSE_LIMIT:
+        from cachetraj.heuristics.large import large_heuristic
+
+        return large_heuristic(
+            instance, deadline=deadline, seed=seed, max_iterations=max_iterations, began=began
+        )
+    times = instance.times
+    if times[instance.start, instance.end] > instance.budget + BUDGET_TOL:
+        return Result.infeasible("heuristic", runtime_s=time.perf_counter() - began)
+    data = TourData.of(times, instance.scores, instance.budget)
+    t = _initial_tour(instance, initial)
+    best, iterations, found = search(data, t, np.random.default_rng(seed), deadline, max_iterations)
+    return Result.from_indices(
+        instance,
+        best,
+        method="heuristic",
+        status="feasible",
+        runtime_s=time.perf_counter() - began,
+        stats={"iterations": iterations, "best_iteration": found},
+    )
+
+
+def search(
+    data: TourData,
+    t: np.ndarray,
+    rng: np.random.Generator,
+    deadline: float,
+    max_iterations: int | None,
+) -> tuple[np.ndarray, int, int]:
+    """Iterated local search from tour ``t``: ``(best tour, iterations run, best iteration)``."""
+    ceiling = float(data.scores[data.scores > 0].sum())
+    current = improve(data, t)
+    current_key = _key(data, current)
+    best, best_key, found = current, current_key, 0
+    stale = 0
+    iteration = 0
+    while max_iterations is None or iteration < max_iterations:
+        if time.perf_counter() >= deadline or not open_mask(data, best).any():
+            break  # out of time, or every location with a score is on the tour
+        iteration += 1
+        candidate = _perturb_and_repair(data, current, rng, stale)
+        key = _key(data, candidate)
+        if key[0] >= ACCEPT * best_key[0] - tour_ops.EPS:
+            current, current_key = candidate, key
+        if _better(key, best_key):
+            best, best_key, found, stale = candidate, key, iteration, 0
+            if best_key[0] >= ceiling - tour_ops.EPS:
+                break
+        else:
+            stale += 1
+            if stale % RESTART_AFTER == 0:
+                current, current_key = best, best_key
+    return best, iteration, found
+
+
+def _perturb_and_repair(
+    data: TourData, t: np.ndarray, rng: np.random.Generator, stale: int
+) -> np.ndarray:
+    interior = len(t) - 2
+    if interior > 0:
+        most = max(1, min(interior, 1 + interior * min(stale, 30) // 60))
+        size = int(rng.integers(1, most + 1))
+        if rng.random() < 0.5:
+            first = int(rng.integers(1, interior - size + 2))
+            removed = np.arange(first, first + size)
+        else:
+            removed = 1 + rng.choice(interior, size=size, replace=False)
+        kept = np.delete(t, removed)
+        out = t[removed]
+    else:
+        kept, out = t, np.array([], dtype=int)
+    open_ = open_mask(data, kept)
+    open_[out] = False
+    repaired, _ = tour_ops.insert_greedily(data, kept, open_, noise=NOISE, rng=rng)
+    return improve(data, repaired)
+
+
+def _key(data: TourData, t: np.ndarray) -> tuple[float, float]:
+    return float(data.scores[np.unique(t)].sum()), tour_ops.length(data, t)
+
+
+def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    # a higher score, or the same score on a shorter tour (round-off is no improvement)
+    if abs(a[0] - b[0]) > tour_ops.EPS:
+        return a[0] > b[0]
+    return a[1] < b[1] - tour_ops.EPS
+
+
+def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.ndarray:
+    if initial is None:
+        return np.array(greedy_tour(instance, per_total_time=False))
+    try:
+        check(instance, list(initial))
+    except TourError as error:
+        raise InputError(f"the initial tour is not feasible: {error}", field="initial") from None
+    return np.array([instance.index(location) for location in initial])
