@@ -8,17 +8,21 @@ from cachetraj.errors import InputError
 from cachetraj.instance import Instance
 from cachetraj.io.kul import read_kul
 from cachetraj.io.oplib import read_oplib, read_oplib_tour
+from cachetraj.io.scenario import Scenario, load_scenario
 
 #: file suffix -> what it holds, for messages
-FORMATS = {".oplib": "OPLib instance", ".txt": "KU Leuven OP instance"}
+FORMATS = {".toml": "scenario", ".oplib": "OPLib instance", ".txt": "KU Leuven OP instance"}
 
 
 def read_instance(path: str | Path) -> Instance:
     """Read an instance, choosing the reader by the file's extension.
 
-    ``.oplib``: :func:`read_oplib`; ``.txt``: :func:`read_kul`.
+    ``.toml``: the instance of :func:`load_scenario`; ``.oplib``: :func:`read_oplib`;
+    ``.txt``: :func:`read_kul`.
     """
     suffix = Path(path).suffix.lower()
+    if suffix == ".toml":
+        return load_scenario(path).instance
     if suffix == ".oplib":
         return read_oplib(path)
     if suffix == ".txt":
@@ -29,4 +33,12 @@ def read_instance(path: str | Path) -> Instance:
     )
 
 
-__all__ = ["FORMATS", "read_instance", "read_kul", "read_oplib", "read_oplib_tour"]
+__all__ = [
+    "FORMATS",
+    "Scenario",
+    "load_scenario",
+    "read_instance",
+    "read_kul",
+    "read_oplib",
+    "read_oplib_tour",
+]

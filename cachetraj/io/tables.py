@@ -1,0 +1,72 @@
+"""Reading the CSV tables of a scenario with line-numbered errors."""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cachetraj.errors import InputError
+from cachetraj.io.files import read_text
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+def read_table(path: Path, required: Sequence[str]) -> pd.DataFrame:
+    """A CSV file as a frame of stripped strings, blank lines dropped, columns checked.
+
+    The index is the file's line number (the header is line 1), for messages.
+    """
+    import pandas as pd  # deferred: half a second that only table readers need
+
+    source = str(path)
+    text = read_text(path).removeprefix("\ufeff")  # a spreadsheet's byte-order mark
+    try:
+        frame = pd.read_csv(
+            io.StringIO(text),
+            dtype=str,
+            keep_default_na=False,
+            skip_blank_lines=False,
+            skipinitialspace=True,
+        )
+    except pd.errors.EmptyDataError:
+        raise InputError("empty file; expected a header line", source=source) from None
+    except pd.errors.ParserError as error:
+        raise InputError(f"not a valid CSV table: {error}".strip(), source=source) from None
+    frame.columns = [str(name).strip() for name in frame.columns]
+    missing = [name for name in required if name not in frame.columns]
+    if missing:
+        raise InputError(
+            f"missing column(s) {', '.join(missing)}; found {', '.join(frame.columns)}",
+            source=source,
+        )
+    frame = frame.apply(lambda column: column.str.strip())
+    frame.index = frame.index + 2
+    return frame[(frame != "").any(axis=1)]
+
+
+def number_column(
+    frame: pd.DataFrame, column: str, source: str, *, non_negative: bool = False
+) -> np.ndarray:
+    """A column of finite numbers; :class:`InputError` naming the first bad cell's line."""
+    import pandas as pd
+
+    text = frame[column]
+    values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        line, cell = text.index[int(np.argmax(bad))], text.iloc[int(np.argmax(bad))]
+        problem = "is empty" if cell == "" else f"{cell!r} is not a finite number"
+        raise InputError(f"line {line}: {problem}", source=source, field=column)
+    if non_negative and (values < 0).any():
+        first = int(np.argmax(values < 0))
+        raise InputError(
+            f"line {text.index[first]}: must be non-negative, got {text.iloc[first]}",
+            source=source,
+            field=column,
+        )
+    return values
