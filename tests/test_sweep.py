@@ -272,3 +272,13 @@ def test_codesign_scenario_sweep_over_capacity_and_budget(tmp_path):
     assert len(frame) == 8
     assert (frame.loc[frame["capacity"] == 0, "score"] == 0).all()
     assert frame["cache"].map(lambda cache: cache is not None).all()
+
+
+@pytest.mark.parametrize(
+    "path", sorted((ROOT / "scenarios" / "sweeps").glob("*.toml")), ids=lambda p: p.stem
+)
+def test_bundled_sweep_files_are_valid(path):
+    if "codesign" in path.stem and not CODESIGN.is_file():
+        pytest.skip("no bundled co-design scenario yet")
+    sweep = load_sweep(path)
+    assert len(sweep.runs) == len(sweep.keys) > 1

@@ -52,9 +52,6 @@ from cachetraj.experiments.store import ResultStore, read_results, write_parquet
 
 TOP_KEYS = ("name", "description", "scenario", "generator", "caching", "grid")
 
-#: Caching methods (``cachetraj.caching.solve_caching``), used when the base has a catalogue.
-CACHING_METHODS = ("exact", "alternating", "most-popular")
-
 #: Result columns of every row, after the key and the parameters.
 RESULT_COLUMNS = (
     "status",
@@ -287,7 +284,7 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
         needs = PARAMETERS[key].needs
         if needs is not None and not available[needs]:
             raise InputError(f"needs {what[needs]}", source=source, field=f"grid.{key}")
-    choices = CACHING_METHODS if caching is not None else _utd_methods()
+    choices = _caching_methods() if caching is not None else _utd_methods()
     for method in grid.get("method", []):
         if method not in choices:
             kind = "caching" if caching is not None else "UTD"
@@ -296,6 +293,12 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
                 source=source,
                 field="grid.method",
             )
+    if caching is not None and "engine" in grid:
+        raise InputError(
+            "applies to UTD exact solves; the caching methods have no engine choice",
+            source=source,
+            field="grid.engine",
+        )
     engines = _exact_engines()
     for engine in grid.get("engine", []):
         if engines is not None and engine not in engines:
@@ -304,6 +307,12 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
                 source=source,
                 field="grid.engine",
             )
+
+
+def _caching_methods() -> tuple[str, ...]:
+    from cachetraj.caching import CACHING_METHODS
+
+    return tuple(CACHING_METHODS)
 
 
 def _utd_methods() -> tuple[str, ...]:
@@ -324,13 +333,7 @@ def _exact_engines() -> tuple[str, ...] | None:
 def _base_caching(base: Mapping[str, Any]) -> dict[str, Any] | None:
     if "generator" in base:
         return base["caching"]
-    return _scenario_tables(base["scenario"]).get("caching")
-
-
-@functools.lru_cache(maxsize=16)
-def _scenario_tables(path: str) -> dict[str, Any]:
-    with open(path, "rb") as handle:
-        return tomllib.load(handle)
+    return _load_scenario(base["scenario"]).table.get("caching")
 
 
 @functools.lru_cache(maxsize=16)
@@ -370,7 +373,7 @@ def build_problem(base: Mapping[str, Any], params: Mapping[str, Any]):
     else:
         scenario = _load_scenario(base["scenario"])
         instance, catalogue = scenario.instance, scenario.catalogue
-        table = _scenario_tables(base["scenario"]).get("caching")
+        table = scenario.table.get("caching")
         base_dir, source = Path(base["scenario"]).parent, base["scenario"]
         demand = None if catalogue is None else catalogue.demand
     if "budget" in params:
@@ -395,8 +398,6 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
 
     Runs in worker processes: it takes and returns plain data only.
     """
-    from cachetraj.check import check_result
-
     params = spec["params"]
     instance, catalogue = build_problem(spec["base"], params)
     options: dict[str, Any] = {}
@@ -405,6 +406,7 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     started = time.perf_counter()
     try:
         if catalogue is None:
+            from cachetraj.check import check_result
             from cachetraj.methods import solve
 
             result = solve(
@@ -414,8 +416,10 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
                 seed=params.get("seed", 0),
                 **options,
             )
+            check_result(instance, result)
         else:
             from cachetraj.caching import solve_caching
+            from cachetraj.caching.check import check_caching_result
 
             result = solve_caching(
                 instance,
@@ -425,7 +429,7 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
                 seed=params.get("seed", 0),
                 **options,
             )
-        check_result(instance, result)
+            check_caching_result(instance, catalogue, result)
     except Exception as error:
         problem = f"{type(error).__name__}: {error}"
         raise RunError(f"run {json.dumps(params)} failed: {problem}") from None
