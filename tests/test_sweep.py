@@ -99,9 +99,9 @@ def test_caching_method_names_are_checked(tmp_path):
     capacity = 2
     zipf = { files = 4 }
     [grid]
-    method = ["greedy"]
+    method = ["brute-force"]
     """
-    with pytest.raises(InputError, match="unknown caching method 'greedy'"):
+    with pytest.raises(InputError, match="unknown caching method 'brute-force'"):
         load_sweep(_write(tmp_path, text))
 
 
