@@ -1,0 +1,497 @@
+"""Branch-and-cut on SCIP: subtour cuts separated at fractional points throughout the tree.
+
+The Pyomo model (UTD, or the caching model that extends it) is translated generically
+(:mod:`cachetraj.solve.translate`); a SCIP constraint handler then owns subtour elimination on
+the model's ``x`` / ``y`` variables, with the cut form of :mod:`cachetraj.models.utd`,
+``sum_{i in S, j not in S} x[i, j] >= y[k]``:
+
+* at integer points (check and enforcement): the subtours of :func:`integer_subtours`;
+* at fractional LP points in every node (separation): min cuts of
+  :func:`~cachetraj.solve.fractional.fractional_subtours`.
+
+Engine-side strengthening adds valid inequalities only, never a different formulation:
+the 2-cycle cuts ``x[i, j] + x[j, i] <= y[i]`` (the subtour cuts of the two-element sets).
+A heuristic tour seeds SCIP as its first incumbent, and visit variables are branched first.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pyomo.environ as pyo
+from pyscipopt import SCIP_RESULT, Conshdlr
+
+from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.models.utd import build_utd_model, reachable, tour_from_values
+from cachetraj.result import Result
+from cachetraj.solve.fractional import fractional_subtours
+from cachetraj.solve.separation import integer_subtours
+from cachetraj.solve.translate import Translation, translate
+
+METHOD = "exact"
+
+
+class SubtourHandler(Conshdlr):
+    """SCIP constraint handler: no tour may contain a cycle that avoids start and end.
+
+    Parameters
+    ----------
+    model
+        The Pyomo model (``x``, ``y``, ``A``, ``start``, ``end``).
+    translation
+        Its SCIP translation (variable map).
+    fractional
+        Separate violated cuts at fractional LP points too (not only at integer ones).
+    tolerance
+        Smallest violation of a fractional cut worth adding.
+    """
+
+    def __init__(
+        self,
+        model: pyo.ConcreteModel,
+        translation: Translation,
+        *,
+        fractional: bool = True,
+        tolerance: float = 0.05,
+    ):
+        self.start, self.end = model.start, model.end
+        self.fractional = fractional
+        self.tolerance = tolerance
+        # Fixed x / y are constants of the cuts; only the free ones are read from SCIP.
+        self.arc_vars, self.fixed_arcs = {}, {}
+        for arc in model.A:
+            var = translation.scip_var(model.x[arc])
+            if var is None:
+                self.fixed_arcs[arc] = float(pyo.value(model.x[arc]))
+            else:
+                self.arc_vars[arc] = var
+        self.visit_vars, self.fixed_visits = {}, {}
+        for k in model.y:
+            if k in (model.start, model.end):
+                continue
+            var = translation.scip_var(model.y[k])
+            if var is None:
+                self.fixed_visits[k] = float(pyo.value(model.y[k]))
+            else:
+                self.visit_vars[k] = var
+        self.out_arcs = {i: list(model.arcs_out[i]) for i in model.arcs_out}
+        self.stats = {"cuts_integer": 0, "cuts_fractional": 0, "separation_calls": 0}
+        self._transformed: dict[Any, Any] = {}
+
+    # -- values and cuts -----------------------------------------------------------------
+    def _values(self, solution) -> tuple[dict, dict]:
+        get = self.model.getSolVal
+        arcs = {arc: get(solution, var) for arc, var in self.arc_vars.items()}
+        arcs.update(self.fixed_arcs)
+        visits = {k: get(solution, var) for k, var in self.visit_vars.items()}
+        visits.update(self.fixed_visits)
+        return arcs, visits
+
+    def _tvar(self, var):
+        transformed = self._transformed.get(var.name)
+        if transformed is None:
+            transformed = self.model.getTransformedVar(var)
+            self._transformed[var.name] = transformed
+        return transformed
+
+    def _add_cut(self, members: set[int], k: int, *, force: bool) -> None:
+        """Add ``x(delta+(S)) >= y[k]`` as a global cut (in the LP and the cut pool)."""
+        lhs, terms = 0.0, []
+        for i in members:
+            for j in self.out_arcs[i]:
+                if j in members:
+                    continue
+                var = self.arc_vars.get((i, j))
+                if var is None:
+                    lhs -= self.fixed_arcs[(i, j)]
+                else:
+                    terms.append((var, 1.0))
+        if k in self.visit_vars:
+            terms.append((self.visit_vars[k], -1.0))
+        else:
+            lhs += self.fixed_visits[k]
+        row = self.model.createEmptyRowUnspec(
+            name="subtour", lhs=lhs, rhs=None, local=False, removable=True
+        )
+        self.model.cacheRowExtensions(row)
+        for var, coef in terms:
+            self.model.addVarToRow(row, self._tvar(var), coef)
+        self.model.flushRowExtensions(row)
+        self.model.addCut(row, forcecut=force)
+        self.model.addPoolCut(row)
+        self.model.releaseRow(row)
+
+    def _integer_cuts(self, solution) -> int:
+        arcs, _ = self._values(solution)
+        subtours = integer_subtours(arcs, self.start, self.end)
+        for members in subtours:
+            self._add_cut(members, next(iter(members)), force=True)
+        self.stats["cuts_integer"] += len(subtours)
+        return len(subtours)
+
+    # -- SCIP callbacks ------------------------------------------------------------------
+    def conscheck(
+        self, constraints, solution, checkintegrality, checklprows, printreason, completely
+    ):
+        arcs, _ = self._values(solution)
+        if integer_subtours(arcs, self.start, self.end):
+            return {"result": SCIP_RESULT.INFEASIBLE}
+        return {"result": SCIP_RESULT.FEASIBLE}
+
+    def consenfolp(self, constraints, nusefulconss, solinfeasible):
+        if self._integer_cuts(None):
+            return {"result": SCIP_RESULT.SEPARATED}
+        return {"result": SCIP_RESULT.FEASIBLE}
+
+    def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
+        arcs, _ = self._values(None)
+        if integer_subtours(arcs, self.start, self.end):
+            return {"result": SCIP_RESULT.INFEASIBLE}
+        return {"result": SCIP_RESULT.FEASIBLE}
+
+    def conssepalp(self, constraints, nusefulconss):
+        if not self.fractional:
+            return {"result": SCIP_RESULT.DIDNOTRUN}
+        self.stats["separation_calls"] += 1
+        arcs, visits = self._values(None)
+        found = fractional_subtours(arcs, visits, self.start, self.end, tolerance=self.tolerance)
+        for members, k in found:
+            self._add_cut(members, k, force=False)
+        self.stats["cuts_fractional"] += len(found)
+        return {"result": SCIP_RESULT.SEPARATED if found else SCIP_RESULT.DIDNOTFIND}
+
+    def conslock(self, constraint, locktype, nlockspos, nlocksneg):
+        # A cut x(delta+(S)) >= y[k]: lowering an x or raising a y can violate it.
+        for var in self.arc_vars.values():
+            self.model.addVarLocksType(self._tvar(var), locktype, nlockspos, nlocksneg)
+        for var in self.visit_vars.values():
+            self.model.addVarLocksType(self._tvar(var), locktype, nlocksneg, nlockspos)
+
+
+def add_two_cycle_cuts(model: pyo.ConcreteModel, translation: Translation) -> int:
+    """Add ``x[i, j] + x[j, i] <= y[i]`` for optional ``i, j`` to the SCIP model.
+
+    These are the subtour cuts of the sets ``{i, j}``, valid for every model that keeps the
+    UTD flow structure. (The logical cuts ``x[i, j] <= y[i]`` are not added: the flow
+    equations ``sum_j x[i, j] = y[i]`` already imply them.) Returns the number of rows.
+    """
+    scip = translation.scip
+    ends = {model.start, model.end}
+    added = 0
+    for i, j in model.A:
+        if i in ends or j in ends or (j, i) not in model.A:
+            continue
+        pair = [translation.scip_var(model.x[i, j]), translation.scip_var(model.x[j, i])]
+        visit = translation.scip_var(model.y[i])
+        if visit is None or any(var is None for var in pair):
+            continue
+        scip.addCons(pair[0] + pair[1] <= visit, name=f"two_cycle[{i},{j}]")
+        added += 1
+    return added
+
+
+def solve_model(
+    model: pyo.ConcreteModel,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    start_tour: Sequence[int] | None = None,
+    fractional: bool = True,
+    strengthen: bool = True,
+    tolerance: float = 0.05,
+    verbose: bool = False,
+) -> dict[str, Any]:
+    """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
+
+    Parameters
+    ----------
+    model
+        A model with the components of :func:`~cachetraj.models.build_utd_model` (``x``,
+        ``y``, ``A``, ``arcs_out``, ``start``, ``end``); it may add variables, constraints
+        and its own objective.
+    time_limit
+        Seconds for SCIP (``None``: no limit).
+    seed
+        SCIP's random seed shift.
+    start_tour
+        A feasible tour (instance indices) given to SCIP as a (partial) start solution;
+        SCIP completes any variables other than ``x`` and ``y``.
+    fractional
+        Separate subtour cuts at fractional points (``False``: only at integer points).
+    strengthen
+        Add the 2-cycle cuts :func:`add_two_cycle_cuts`.
+    tolerance
+        Smallest violation of a fractional cut worth adding.
+    verbose
+        Show SCIP's log.
+
+    Returns
+    -------
+    dict
+        ``status`` (``optimal``, ``time_limit``, ``infeasible``), ``objective`` (of the
+        loaded solution, Pyomo's sense), ``bound`` (SCIP's dual bound), ``tour`` (indices,
+        or ``None``) and ``stats``.
+    """
+    began = time.perf_counter()
+    translation = translate(model)
+    stats: dict[str, Any] = {"translate_s": time.perf_counter() - began}
+    if translation.infeasible:
+        return {
+            "status": "infeasible",
+            "objective": None,
+            "bound": None,
+            "tour": None,
+            "stats": stats,
+        }
+    scip = translation.scip
+    if not verbose:
+        scip.hideOutput()
+    stats["two_cycle_rows"] = add_two_cycle_cuts(model, translation) if strengthen else 0
+    handler = SubtourHandler(model, translation, fractional=fractional, tolerance=tolerance)
+    scip.includeConshdlr(
+        handler,
+        "subtours",
+        "subtour elimination on the tour's arc and visit variables",
+        sepapriority=1000,
+        enfopriority=-1,
+        chckpriority=-1,
+        sepafreq=1,
+        needscons=False,
+    )
+    for var in handler.visit_vars.values():
+        scip.chgVarBranchPriority(var, 10)
+    _set_parameters(scip, translation, time_limit, seed)
+    if start_tour is not None:
+        _add_start(model, translation, start_tour)
+    scip.optimize()
+    stats.update(handler.stats)
+    stats.update(
+        nodes=scip.getNNodes(),
+        lp_iterations=scip.getNLPIterations(),
+        root_bound=_plain_bound(scip.getDualboundRoot(), translation),
+        scip_s=scip.getSolvingTime(),
+    )
+    status = scip.getStatus()
+    if status == "infeasible":
+        return {
+            "status": "infeasible",
+            "objective": None,
+            "bound": None,
+            "tour": None,
+            "stats": stats,
+        }
+    bound = _plain_bound(scip.getDualbound(), translation)
+    if scip.getNSols() == 0:
+        return {
+            "status": "time_limit",
+            "objective": None,
+            "bound": bound,
+            "tour": None,
+            "stats": stats,
+        }
+    best = scip.getBestSol()
+    for var, scip_var in translation.variables.items():
+        value = scip.getSolVal(best, scip_var)
+        if var.is_integer() or var.is_binary():
+            value = round(value)
+        var.set_value(value, skip_validation=True)
+    arc_values = {arc: pyo.value(model.x[arc]) for arc in model.A}
+    objective = scip.getSolObjVal(best) + translation.objective_constant
+    return {
+        "status": "optimal" if status == "optimal" else "time_limit",
+        "objective": objective,
+        "bound": objective if status == "optimal" else bound,
+        "tour": tour_from_values(model, arc_values),
+        "stats": stats,
+    }
+
+
+def _plain_bound(value: float, translation: Translation) -> float:
+    return float(value) + translation.objective_constant
+
+
+def _set_parameters(scip, translation: Translation, time_limit: float | None, seed: int) -> None:
+    # SCIP's feasibility test is relative to a row's side: keep the budget row's absolute
+    # slack within BUDGET_TOL / 10 so that its tours pass the checker.
+    feastol = min(1e-6, max(1e-10, 0.1 * BUDGET_TOL / max(1.0, translation.largest_side)))
+    scip.setRealParam("numerics/feastol", feastol)
+    scip.setIntParam("randomization/randomseedshift", seed)
+    if time_limit is not None:
+        scip.setRealParam("limits/time", max(0.0, time_limit))
+
+
+def _add_start(model: pyo.ConcreteModel, translation: Translation, tour: Sequence[int]) -> None:
+    used = set(zip(tour, tour[1:], strict=False))
+    visited = set(tour)
+    scip = translation.scip
+    values = []
+    for arc in model.A:
+        var = translation.scip_var(model.x[arc])
+        if var is not None:
+            values.append((var, 1.0 if arc in used else 0.0))
+    for k in model.y:
+        var = translation.scip_var(model.y[k])
+        if var is not None:
+            values.append((var, 1.0 if k in visited else 0.0))
+    if not used <= set(model.A):
+        return  # the tour uses a pruned arc: it cannot be feasible, give SCIP nothing
+    complete = len(values) == len(translation.variables)
+    solution = scip.createSol() if complete else scip.createPartialSol()
+    for var, value in values:
+        scip.setSolVal(solution, var, value)
+    scip.addSol(solution)
+
+
+def solve_scip(
+    instance: Instance,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    incumbent: bool = True,
+    trivial: bool = True,
+    **options: Any,
+) -> Result:
+    """Optimal UTD tour by SCIP branch-and-cut (the ``scip`` engine of ``exact``).
+
+    Parameters
+    ----------
+    instance
+        The instance (closed tour or path).
+    time_limit
+        Wall-clock seconds for the whole solve (``None``: until proven).
+    seed
+        Seed of SCIP and of the start heuristic.
+    incumbent
+        Seed SCIP with a heuristic tour.
+    trivial
+        First try a short tour through every reachable location with a positive score: if
+        it fits the budget it is optimal and no search is needed.
+    **options
+        Passed to :func:`solve_model` (``fractional``, ``strengthen``, ``tolerance``,
+        ``verbose``).
+
+    Returns
+    -------
+    Result
+        ``optimal`` (proven, ``bound = score``), ``time_limit`` (best tour, SCIP's bound) or
+        ``infeasible``. ``stats`` holds nodes, cuts by kind, separation rounds, root bound.
+    """
+    began = time.perf_counter()
+
+    def elapsed() -> float:
+        return time.perf_counter() - began
+
+    stats: dict[str, Any] = {}
+    if trivial:
+        everything = visit_all_tour(instance)
+        stats["trivial"] = everything is not None
+        if everything is not None:
+            result = Result.from_indices(instance, everything, method=METHOD, status="optimal")
+            return _finish(result, result.score, began, stats)
+    model = build_utd_model(instance)
+    start_tour = None
+    if incumbent:
+        start_tour = heuristic_tour(instance, seed=seed, time_limit=time_limit)
+        stats["incumbent_s"] = elapsed()
+        if start_tour is not None:
+            stats["incumbent_score"] = float(instance.scores[sorted(set(start_tour))].sum())
+    remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
+    outcome = solve_model(model, time_limit=remaining, seed=seed, start_tour=start_tour, **options)
+    stats.update(outcome["stats"])
+    if outcome["status"] == "infeasible":
+        return Result.infeasible(METHOD, runtime_s=elapsed(), stats=stats)
+    tour = outcome["tour"]
+    if tour is None:  # no solution in time: the tour (start, end) is the fallback
+        tour = [instance.start, instance.end]
+    result = Result.from_indices(instance, tour, method=METHOD, status=outcome["status"])
+    bound = result.score if outcome["status"] == "optimal" else max(result.score, outcome["bound"])
+    return _finish(result, bound, began, stats)
+
+
+def _finish(result: Result, bound: float, began: float, stats: dict) -> Result:
+    return Result(
+        method=result.method,
+        status=result.status,
+        tour=result.tour,
+        score=result.score,
+        length=result.length,
+        bound=bound,
+        runtime_s=time.perf_counter() - began,
+        stats=stats,
+    )
+
+
+def heuristic_tour(
+    instance: Instance, *, seed: int = 0, time_limit: float | None = None
+) -> list[int] | None:
+    """The best start tour available: the ``heuristic`` method if installed, else greedy.
+
+    Returns instance indices, or ``None`` when no heuristic finds a tour within the budget.
+    """
+    from cachetraj.methods import METHODS, solve
+
+    budget = 1.0 if time_limit is None else min(1.0, 0.05 * time_limit)
+    for method in ("heuristic", "greedy"):
+        if method not in METHODS:
+            continue
+        try:
+            found = solve(instance, method, time_limit=budget, seed=seed)
+        except ImportError:
+            continue
+        if found.status != "infeasible":
+            return [instance.index(location) for location in found.tour]
+    return None
+
+
+def visit_all_tour(instance: Instance) -> list[int] | None:
+    """A tour through every reachable location with a positive score, if one fits the budget.
+
+    The tour is built by nearest neighbour and improved by 2-opt; a ``None`` only means this
+    quick tour is too long, not that no such tour exists.
+    """
+    mask = reachable(instance) & (instance.scores > 0)
+    mask[[instance.start, instance.end]] = False
+    tour = [instance.start, *np.flatnonzero(mask).tolist(), instance.end]
+    tour = _two_opt(instance.times, _nearest_neighbour(instance.times, tour))
+    length = float(instance.times[tour[:-1], tour[1:]].sum())
+    return tour if length <= instance.budget + BUDGET_TOL else None
+
+
+def _nearest_neighbour(times: np.ndarray, tour: list[int]) -> list[int]:
+    """Reorder the inner locations of ``tour`` by nearest neighbour from its first one."""
+    todo = list(tour[1:-1])
+    order = [tour[0]]
+    while todo:
+        here = order[-1]
+        nxt = min(range(len(todo)), key=lambda p: times[here, todo[p]])
+        order.append(todo.pop(nxt))
+    return [*order, tour[-1]]
+
+
+def _two_opt(times: np.ndarray, tour: list[int]) -> list[int]:
+    """First-improvement 2-opt with fixed ends (symmetric or not: reversals are re-summed)."""
+    route = np.array(tour)
+    improved = True
+    while improved:
+        improved = False
+        for a in range(len(route) - 3):
+            # reverse route[a+1 .. b] for every b: compare hop (a, a+1) + (b, b+1) exchanges
+            b = np.arange(a + 2, len(route) - 1)
+            old = times[route[a], route[a + 1]] + times[route[b], route[b + 1]]
+            new = times[route[a], route[b]] + times[route[a + 1], route[b + 1]]
+            gains = old - new
+            best = int(np.argmax(gains))
+            if gains[best] > 1e-12:
+                candidate = route.copy()
+                candidate[a + 1 : b[best] + 1] = route[a + 1 : b[best] + 1][::-1]
+                if _length(times, candidate) < _length(times, route) - 1e-12:
+                    route = candidate
+                    improved = True
+    return route.tolist()
+
+
+def _length(times: np.ndarray, route: np.ndarray) -> float:
+    return float(times[route[:-1], route[1:]].sum())
