@@ -10,6 +10,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -282,3 +283,45 @@ def test_bundled_sweep_files_are_valid(path):
         pytest.skip("no bundled co-design scenario yet")
     sweep = load_sweep(path)
     assert len(sweep.runs) == len(sweep.keys) > 1
+
+
+# -- analysis of the rows -------------------------------------------------------------------
+def test_rows_give_back_checkable_results_and_their_problem(tmp_path):
+    from cachetraj import check_result
+    from cachetraj.experiments import result_from_row
+
+    sweep = load_sweep(_write(tmp_path, GENERATED))
+    frame = run_sweep(sweep, tmp_path / "r.csv", workers=1, progress=False)
+    for _, row in frame.iterrows():
+        instance, catalogue = sweep.problem(row)
+        assert catalogue is None
+        assert instance.budget == row["budget"]
+        checked = check_result(instance, result_from_row(row))
+        assert checked.score == pytest.approx(row["score"])
+
+
+def test_method_gain_and_marginal_values():
+    from cachetraj.experiments import marginal_values, method_gain
+
+    # reward = capacity * budget**2; forward steps from (1, 1): elasticities 1 and 3
+    rows = [
+        {"capacity": c, "budget": b, "method": m, "score": c * b**2 * (1.0 if m == "co" else 0.5)}
+        for c in (1.0, 2.0, 4.0)
+        for b in (1.0, 2.0)
+        for m in ("co", "base")
+    ]
+    frame = pd.DataFrame(rows)
+    gain = method_gain(frame, ["capacity"], method="co", baseline="base")
+    assert list(gain["gain_pct"]) == pytest.approx([100.0, 100.0, 100.0])
+    with pytest.raises(KeyError, match="nope"):
+        method_gain(frame, ["capacity"], method="nope", baseline="base")
+
+    marginal = marginal_values(frame[frame["method"] == "co"], "capacity", "budget")
+    first = marginal[(marginal["capacity"] == 1.0) & (marginal["budget"] == 1.0)].iloc[0]
+    assert first["dscore_dcapacity"] == pytest.approx(1.0)
+    assert first["dscore_dbudget"] == pytest.approx(3.0)
+    assert first["elasticity_capacity"] == pytest.approx(1.0)
+    assert first["elasticity_budget"] == pytest.approx(3.0)
+    assert first["better"] == "budget"
+    edge = marginal[(marginal["capacity"] == 4.0) & (marginal["budget"] == 2.0)].iloc[0]
+    assert np.isnan(edge["elasticity_capacity"]) and pd.isna(edge["better"])

@@ -146,6 +146,15 @@ class Sweep:
         """Run keys of the sweep."""
         return {run["key"] for run in self.runs}
 
+    def problem(self, row: Mapping[str, Any]):
+        """The instance and catalogue of a run, from its parameters or its results row."""
+        params = {}
+        for name in self.parameters:
+            value = row.get(name)
+            if value is not None and not (isinstance(value, float) and math.isnan(value)):
+                params[name] = value.item() if hasattr(value, "item") else value
+        return build_problem(self.base, params)
+
 
 def run_key(base: Mapping[str, Any], params: Mapping[str, Any]) -> str:
     """Key of a run: a short hash of its base and parameters."""
