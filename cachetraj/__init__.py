@@ -9,7 +9,7 @@ from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistanc
 from cachetraj.errors import InputError, TourError
 from cachetraj.generate import paper_instance
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.io import read_instance, read_kul, read_oplib
+from cachetraj.io import Scenario, load_scenario, read_instance, read_kul, read_oplib
 from cachetraj.methods import METHODS, solve
 from cachetraj.models import add_subtour_cut, build_utd_model
 from cachetraj.result import Result
@@ -24,12 +24,14 @@ __all__ = [
     "MatrixTime",
     "Metric",
     "Result",
+    "Scenario",
     "TourError",
     "TsplibDistance",
     "add_subtour_cut",
     "build_utd_model",
     "check",
     "check_result",
+    "load_scenario",
     "paper_instance",
     "read_instance",
     "read_kul",

@@ -1,0 +1,314 @@
+"""The ``cachetraj`` command line.
+
+Subcommands are registered in :data:`COMMANDS`: each entry names a function
+``add(subparsers)`` that adds the subcommand's parser (``subparsers.add_parser(...)``) and sets
+its ``run`` default to a function ``run(args) -> int`` (the exit status). Modules that register
+a subcommand should import heavy dependencies inside ``run``, so that ``cachetraj --help``
+stays fast. Every :class:`~cachetraj.errors.InputError` or unreadable file a command raises
+ends as one line ``cachetraj: error: <message>`` on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import importlib
+import json
+import math
+import sys
+import textwrap
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from cachetraj.errors import InputError
+
+#: subcommand name -> "module:function" adding its parser to the subparsers action
+COMMANDS: dict[str, str] = {
+    "solve": "cachetraj.cli:add_solve_command",
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (0 success, 2 bad input)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except InputError as error:
+        return _fail(str(error))
+    except OSError as error:
+        where = f"{error.filename}: " if error.filename else ""
+        return _fail(f"{where}{error.strerror or error}")
+    except KeyboardInterrupt:
+        return _fail("interrupted", status=130)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand."""
+    from cachetraj import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="cachetraj",
+        description="UAV trajectory design (orienteering) jointly with content caching.",
+    )
+    parser.add_argument("--version", action="version", version=f"cachetraj {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for target in COMMANDS.values():
+        module, name = target.split(":")
+        getattr(importlib.import_module(module), name)(subparsers)
+    return parser
+
+
+def _fail(message: str, status: int = 2) -> int:
+    print(f"cachetraj: error: {message}", file=sys.stderr)
+    return status
+
+
+# -- solve ----------------------------------------------------------------------------------
+def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``cachetraj solve``."""
+    from cachetraj.methods import METHODS
+
+    parser = subparsers.add_parser(
+        "solve",
+        help="solve a scenario or benchmark instance",
+        description=(
+            "Solve a scenario (.toml), an OPLib instance (.oplib) or a KU Leuven OP instance "
+            "(.txt) and print the tour. Scenario times and budgets are in minutes."
+        ),
+    )
+    parser.add_argument("path", metavar="PATH", type=Path, help="a .toml, .oplib or .txt file")
+    parser.add_argument(
+        "--method",
+        default="exact",
+        help=(
+            f"solution method: {', '.join(METHODS)} (default: exact); a caching scenario "
+            "takes the methods of cachetraj.caching.solve_caching"
+        ),
+    )
+    parser.add_argument("--engine", help="engine of the exact method (e.g. highs-loop)")
+    parser.add_argument(
+        "--budget", type=float, help="override the file's budget (scenarios: minutes)"
+    )
+    parser.add_argument("--time-limit", type=float, metavar="S", help="wall-clock seconds")
+    parser.add_argument("--seed", type=int, default=0, help="seed of randomised methods")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
+    parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
+    parser.add_argument("--force", action="store_true", help="overwrite existing output files")
+    parser.set_defaults(run=run_solve)
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    """``cachetraj solve``: read, solve, report; outputs are checked before the solve."""
+    outputs = [path for path in (args.csv, args.plot) if path is not None]
+    for path in outputs:
+        _check_output(path, args.force)
+    if args.plot is not None:
+        _check_plot_format(args.plot)
+    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise InputError(
+            f"must be a positive number, got {args.time_limit:g}", field="--time-limit"
+        )
+    if args.seed < 0:
+        raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
+
+    instance, catalogue, unit = _load(args.path)
+    if args.budget is not None:
+        if not (math.isfinite(args.budget) and args.budget >= 0):
+            raise InputError(
+                f"must be a non-negative number, got {args.budget:g}", field="--budget"
+            )
+        instance = instance.with_budget(args.budget)
+    solver = _solver(args, catalogue)
+    # Only JSON goes to stdout in --json mode: anything a solver prints is sent to stderr.
+    redirect = contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext()
+    with redirect:
+        result = solver(instance)
+
+    if args.json:
+        record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
+        print(json.dumps(_finite(record), allow_nan=False))
+    else:
+        print(summary(instance, result, unit=unit))
+    if args.csv is not None:
+        write_tour_csv(args.csv, instance, result, force=args.force)
+    if args.plot is not None:
+        _write_plot(args.plot, instance, result, catalogue)
+    return 0
+
+
+def _load(path: Path) -> tuple[Any, Any, str]:
+    """Instance, caching catalogue (or ``None``) and time unit of a file."""
+    from cachetraj.io import load_scenario, read_instance
+
+    if path.suffix.lower() == ".toml":
+        scenario = load_scenario(path)
+        return scenario.instance, scenario.catalogue, " min"
+    return read_instance(path), None, ""
+
+
+def _solver(args: argparse.Namespace, catalogue: Any):
+    """The solve to run, with the method (and engine) checked before any work starts."""
+    options: dict[str, Any] = {}
+    if catalogue is not None:
+        from cachetraj.caching import CACHING_METHODS, solve_caching
+
+        _check_choice(args.method, CACHING_METHODS, "--method", "caching method")
+        if args.engine is not None:
+            raise InputError("caching methods take no engine", field="--engine")
+
+        def solver(instance):
+            return solve_caching(
+                instance, catalogue, method=args.method, time_limit=args.time_limit, seed=args.seed
+            )
+
+        return solver
+
+    from cachetraj.methods import METHODS, solve
+
+    _check_choice(args.method, METHODS, "--method", "method")
+    if args.engine is not None:
+        if args.method != "exact":
+            raise InputError(
+                f"only the exact method takes an engine, not {args.method!r}", field="--engine"
+            )
+        from cachetraj.solve.exact import ENGINES
+
+        _check_choice(args.engine, ENGINES, "--engine", "exact engine")
+        options["engine"] = args.engine
+
+    def solver(instance):
+        return solve(instance, args.method, time_limit=args.time_limit, seed=args.seed, **options)
+
+    return solver
+
+
+def _check_choice(value: str, choices: Any, field: str, what: str) -> None:
+    if value not in choices:
+        raise InputError(
+            f"unknown {what} {value!r}; choose one of {', '.join(choices)}", field=field
+        )
+
+
+def _check_output(path: Path, force: bool) -> None:
+    if path.exists() and not force:
+        raise InputError("exists; pass --force to overwrite it", source=str(path))
+    if path.is_dir():
+        raise InputError("is a directory", source=str(path))
+    if not path.parent.is_dir():
+        raise InputError(f"folder {str(path.parent)!r} does not exist", source=str(path))
+
+
+def _check_plot_format(path: Path) -> None:
+    try:
+        from matplotlib.backend_bases import FigureCanvasBase
+    except ImportError as error:
+        raise InputError(f"plotting needs matplotlib ({error})", field="--plot") from None
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix.lower().lstrip(".") not in formats:
+        raise InputError(
+            f"unknown image format {path.suffix or '(none)'!r}; use one of "
+            f"{', '.join('.' + ext for ext in sorted(formats))}",
+            source=str(path),
+        )
+
+
+# -- output ---------------------------------------------------------------------------------
+def summary(instance: Any, result: Any, *, unit: str = "") -> str:
+    """A short human-readable report of a solve."""
+    score = f"{result.score:.6g}"
+    if result.gap is not None and result.bound is not None:
+        score += f" (bound {result.bound:.6g}, gap {100 * result.gap:.2f} %)"
+    elif result.status == "optimal":
+        score += " (proven optimal)"
+    lines = [
+        (
+            "instance",
+            f"{instance.name or '(unnamed)'}: {instance.n} locations, "
+            f"{'closed tour' if instance.closed else 'path'}, "
+            f"{instance.metric.describe()}",
+        ),
+        ("method", result.method),
+        ("status", result.status),
+        ("score", score),
+        ("visited", f"{result.visited} of {instance.n} locations"),
+        ("length", f"{result.length:.6g} of {instance.budget:.6g}{unit}"),
+        ("runtime", f"{result.runtime_s:.3g} s"),
+    ]
+    tour = " -> ".join(map(str, result.tour)) if result.tour else "(none: nothing fits)"
+    lines.append(("tour", tour))
+    if result.cache is not None:
+        lines.append(("cache", ", ".join(map(str, result.cache)) or "(empty)"))
+    width = max(len(label) for label, _ in lines) + 2
+    return "\n".join(
+        textwrap.fill(
+            text,
+            width=100,
+            initial_indent=f"{label:<{width}}",
+            subsequent_indent=" " * width,
+            break_on_hyphens=False,
+        )
+        for label, text in lines
+    )
+
+
+def write_tour_csv(path: Path, instance: Any, result: Any, *, force: bool = False) -> None:
+    """Write a tour as CSV: ``order,id,x,y,score,time``.
+
+    ``score`` is what the stop adds (a location counts once, so a closed tour's return to the
+    start adds 0: the column sums to the tour's score, for a caching result to the collected
+    demand); ``time`` is the cumulative travel time on arrival. ``x``, ``y`` are empty for
+    instances without coordinates.
+    """
+    mode = "w" if force else "x"
+    try:
+        handle = path.open(mode, newline="", encoding="utf-8")
+    except FileExistsError:
+        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
+    import numpy as np
+
+    stops = [instance.index(location) for location in result.tour]
+    steps = instance.metric.pairs(np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int))
+    arrival = np.concatenate([[0.0], np.cumsum(steps)]) if stops else []
+    with handle:
+        writer = csv.writer(handle)
+        writer.writerow(["order", "id", "x", "y", "score", "time"])
+        seen: set[int] = set()
+        for order, (location, k, elapsed) in enumerate(
+            zip(result.tour, stops, arrival, strict=True)
+        ):
+            gained = 0.0 if k in seen else float(instance.scores[k])
+            seen.add(k)
+            x, y = ("", "") if instance.coords is None else instance.coords[k]
+            writer.writerow([order, location, _cell(x), _cell(y), _cell(gained), _cell(elapsed)])
+
+
+def _cell(value: Any) -> str:
+    return value if isinstance(value, str) else f"{float(value):.10g}"
+
+
+def _write_plot(path: Path, instance: Any, result: Any, catalogue: Any) -> None:
+    try:
+        from cachetraj.plot import plot_tour
+    except ImportError as error:
+        raise InputError(f"plotting is unavailable ({error})", field="--plot") from None
+    options = {} if catalogue is None else {"catalogue": catalogue}
+    ax = plot_tour(instance, result, ax=None, **options)
+    ax.figure.savefig(path, dpi=150)
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with non-finite floats (JSON has none) replaced by ``None``."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(item) for item in value]
+    return value
+
+
+if __name__ == "__main__":
+    sys.exit(main())
