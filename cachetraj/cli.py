@@ -27,6 +27,8 @@ from cachetraj.errors import InputError
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
     "solve": "cachetraj.cli:add_solve_command",
+    "sweep": "cachetraj.cli_experiments:add_sweep_command",
+    "reproduce": "cachetraj.cli_experiments:add_reproduce_command",
 }
 
 

@@ -7,15 +7,14 @@ that takes the parsed arguments and returns the exit status.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 from cachetraj.errors import InputError
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``sweep`` and ``reproduce`` to the CLI's subparsers."""
+def add_sweep_command(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``cachetraj sweep``."""
     sweep = subparsers.add_parser(
         "sweep",
         help="run a grid of scenario parameters (resumable; local processes or Dask)",
@@ -27,8 +26,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", type=Path, help="results CSV or .parquet (default: <sweep name>-results.csv)"
     )
     _add_execution(sweep)
-    sweep.set_defaults(func=cmd_sweep)
+    sweep.set_defaults(run=run_sweep_command)
 
+
+def add_reproduce_command(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``cachetraj reproduce``."""
     reproduce = subparsers.add_parser(
         "reproduce",
         help="the paper's experiment: fig2 or table1 (greedy vs optimal)",
@@ -60,7 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", type=Path, default=Path("reproduce"), help="output folder (default: reproduce)"
     )
     _add_execution(reproduce, default_workers=1)
-    reproduce.set_defaults(func=cmd_reproduce)
+    reproduce.set_defaults(run=run_reproduce_command)
 
 
 def _add_execution(parser: argparse.ArgumentParser, default_workers: int | None = None) -> None:
@@ -94,7 +96,7 @@ def _budgets(text: str) -> list[float]:
     return values
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
+def run_sweep_command(args: argparse.Namespace) -> int:
     """``cachetraj sweep``: validate the file, then run what is not done yet."""
     from cachetraj.experiments.sweep import load_sweep, run_sweep
 
@@ -115,7 +117,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_reproduce(args: argparse.Namespace) -> int:
+def run_reproduce_command(args: argparse.Namespace) -> int:
     """``cachetraj reproduce fig2|table1``: run the paper's sweep, write CSVs and the figure."""
     from cachetraj.experiments import paper
     from cachetraj.experiments.sweep import run_sweep
@@ -173,19 +175,3 @@ def _check_engine(engine: str) -> None:
             f"unknown engine {engine!r}; choose one of {', '.join(sorted(ENGINES))}",
             field="--engine",
         )
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run these subcommands on their own (the ``cachetraj`` CLI registers them too)."""
-    parser = argparse.ArgumentParser(prog="cachetraj")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except InputError as error:
-        print(f"cachetraj: error: {error}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from cachetraj import Result, check_result
-from cachetraj.cli_experiments import main
+from cachetraj.cli import main
 from cachetraj.experiments.paper import PAPER_TABLE1, fig2_summary, pair_runs
 from cachetraj.experiments.store import read_results
 from cachetraj.generate import paper_instance

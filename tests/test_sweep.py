@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cachetraj.cli_experiments import main
+from cachetraj.cli import main
 from cachetraj.errors import InputError
 from cachetraj.experiments.executors import DaskExecutor, LocalExecutor
 from cachetraj.experiments.store import ResultStore, read_results
@@ -195,7 +195,7 @@ method = ["brute-force"]
 
 
 def _sweep_process(path: Path, out: Path) -> subprocess.Popen:
-    command = [sys.executable, "-m", "cachetraj.cli_experiments", "sweep", str(path)]
+    command = [sys.executable, "-m", "cachetraj.cli", "sweep", str(path)]
     command += ["--out", str(out), "--workers", "1", "--quiet"]
     return subprocess.Popen(command, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
