@@ -64,6 +64,14 @@ def test_path_over_budget_is_infeasible():
         check_result(instance, result)
 
 
+def test_detour_when_the_direct_hop_is_over_budget():
+    # Times that break the triangle inequality: 0 -> 1 takes 10, but 0 -> 2 -> 1 only 2.
+    times = [[0, 10, 1], [10, 0, 1], [1, 1, 0]]
+    instance = Instance.from_matrix(times, [0, 0, 3], budget=3, end=1)
+    assert greedy_tour(instance) == [0, 2, 1]
+    assert check_result(instance, greedy(instance)).score == 3
+
+
 def test_coincident_location_is_free():
     # Location 1 sits on the depot: zero added and zero total time, an infinite utility, so it
     # goes first although location 2 is worth more; then 2 fits exactly (6 <= 6).
@@ -89,13 +97,11 @@ def test_paper_like_instance_is_checked():
 @settings(max_examples=150, deadline=None)
 @given(tiny_instances())
 def test_tours_are_checked(instance):
+    feasible = solve_brute_force(instance).status != "infeasible"
     for method in ("greedy", "greedy-added"):
         result = solve(instance, method)
         check_result(instance, result)
-        if instance.metric.pairs(np.array([instance.start]), np.array([instance.end]))[0] <= (
-            instance.budget
-        ):
-            assert result.status == "feasible"
+        assert (result.status == "feasible") == feasible
 
 
 @settings(max_examples=80, deadline=None)

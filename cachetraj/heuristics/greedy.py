@@ -1,6 +1,7 @@
 """The paper's greedy insertion heuristic (Algorithm 1), in two utility variants.
 
-Both start from the tour ``(start, end)`` and repeatedly insert the unvisited location and hop
+Both start from the tour ``(start, end)`` (see :func:`shortest_start` for times that break
+the triangle inequality) and repeatedly insert the unvisited location and hop
 ``(a, b)`` of highest utility among the insertions that keep the tour within the budget:
 
 ``greedy`` (the pseudo-code, step 23)
@@ -55,21 +56,22 @@ def greedy_added(
 
 
 def greedy_tour(instance: Instance, *, per_total_time: bool = True) -> list[int] | None:
-    """The greedy tour as instance indices, or ``None`` if ``(start, end)`` is over budget."""
+    """The greedy tour as instance indices, or ``None`` if no tour fits the budget."""
     times = instance.times
-    start, end = instance.start, instance.end
-    length = float(times[start, end])
-    if length > instance.budget + BUDGET_TOL:
+    tour = shortest_start(instance)
+    if tour is None:
         return None
+    length = float(times[tour[:-1], tour[1:]].sum())
     candidates = instance.customers
     scores = instance.scores[candidates]
-    tour = [start, end]
     # added[c, h]: extra time of inserting candidate c into hop h; column h is hop
     # (tour[h], tour[h + 1]).
     added = np.full((len(candidates), len(candidates) + 1), np.inf)
-    added[:, 0] = _added_time(times, candidates, start, end)
-    hops = 1
+    for hop, (a, b) in enumerate(zip(tour, tour[1:], strict=False)):
+        added[:, hop] = _added_time(times, candidates, a, b)
+    hops = len(tour) - 1
     open_ = scores > 0  # not yet visited, and worth inserting
+    open_[np.isin(candidates, tour)] = False
     while open_.any():
         block = added[:, :hops]
         fits = block <= instance.budget - length + BUDGET_TOL
@@ -92,6 +94,37 @@ def greedy_tour(instance: Instance, *, per_total_time: bool = True) -> list[int]
         open_[c] = False
         hops += 1
     return tour
+
+
+def shortest_start(instance: Instance) -> list[int] | None:
+    """The tour to start from: ``[start, end]``, or ``None`` if no tour fits the budget.
+
+    A closed tour starts empty. For a path whose direct hop is over the budget, travel times
+    that break the triangle inequality may still allow a detour: the shortest start-to-end
+    path (Dijkstra) is used if it fits; if it does not, no tour does.
+    """
+    start, end = instance.start, instance.end
+    limit = instance.budget + BUDGET_TOL
+    times = instance.times
+    if times[start, end] <= limit:
+        return [start, end]
+    distance = np.full(instance.n, np.inf)
+    parent = np.full(instance.n, -1)
+    distance[start] = 0.0
+    done = np.zeros(instance.n, dtype=bool)
+    while not done[end]:
+        here = int(np.argmin(np.where(done, np.inf, distance)))
+        if not np.isfinite(distance[here]) or distance[here] > limit:
+            return None
+        done[here] = True
+        through = distance[here] + times[here]
+        better = ~done & (through < distance)
+        distance[better] = through[better]
+        parent[better] = here
+    path = [end]
+    while path[-1] != start:
+        path.append(int(parent[path[-1]]))
+    return path[::-1]
 
 
 def _added_time(times: np.ndarray, candidates: np.ndarray, a: int, b: int) -> np.ndarray:

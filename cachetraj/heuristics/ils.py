@@ -26,7 +26,7 @@ from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
-from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.instance import Instance
 from cachetraj.result import Result
 
 #: Time limit when none is given (and no iteration budget either).
@@ -84,11 +84,10 @@ def heuristic(
         return large_heuristic(
             instance, deadline=deadline, seed=seed, max_iterations=max_iterations, began=began
         )
-    times = instance.times
-    if times[instance.start, instance.end] > instance.budget + BUDGET_TOL:
-        return Result.infeasible("heuristic", runtime_s=time.perf_counter() - began)
-    data = TourData.of(times, instance.scores, instance.budget)
     t = _initial_tour(instance, initial)
+    if t is None:
+        return Result.infeasible("heuristic", runtime_s=time.perf_counter() - began)
+    data = TourData.of(instance.times, instance.scores, instance.budget)
     best, iterations, found = search(data, t, np.random.default_rng(seed), deadline, max_iterations)
     return Result.from_indices(
         instance,
@@ -166,9 +165,10 @@ def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
     return a[1] < b[1] - tour_ops.EPS
 
 
-def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.ndarray:
+def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.ndarray | None:
     if initial is None:
-        return np.array(greedy_tour(instance, per_total_time=False))
+        tour = greedy_tour(instance, per_total_time=False)
+        return None if tour is None else np.array(tour)
     try:
         check(instance, list(initial))
     except TourError as error:

@@ -1,0 +1,165 @@
+"""The local-search heuristics: checked tours, never above the optimum, deterministic."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+from conftest import tiny_instances
+from hypothesis import given, settings
+
+from cachetraj import InputError, Instance, check, check_result, solve
+from cachetraj.heuristics import tour_ops
+from cachetraj.heuristics.local_search import improve
+from cachetraj.heuristics.tour_ops import TourData
+from cachetraj.solve.enumerate import solve_brute_force
+
+LOCAL = ("greedy-2opt", "heuristic")
+
+
+@settings(max_examples=120, deadline=None)
+@given(tiny_instances())
+def test_tours_checked_and_never_above_brute_force(instance):
+    optimum = solve_brute_force(instance)
+    for method in LOCAL:
+        result = solve(instance, method, max_iterations=15)
+        check_result(instance, result)
+        if optimum.status == "infeasible":
+            assert result.status == "infeasible"
+        else:
+            assert result.status == "feasible"
+            assert result.score <= optimum.score + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("fixture", "optimum"), [("tiny_closed", 14), ("tiny_path", 12), ("empty_budget", 0)]
+)
+def test_fixtures_reach_their_optimum(request, fixture, optimum):
+    instance = request.getfixturevalue(fixture)
+    result = solve(instance, "heuristic", max_iterations=30)
+    assert check_result(instance, result).score == pytest.approx(optimum)
+
+
+def test_all_fit_stops_at_once(all_fit):
+    result = solve(all_fit, "heuristic", time_limit=5)
+    assert check_result(all_fit, result).score == pytest.approx(24)
+    assert result.stats["iterations"] == 0  # nothing left to insert: no search needed
+
+
+@settings(max_examples=200, deadline=None)
+@given(tiny_instances(max_n=9))
+def test_moves_report_their_exact_effect(instance):
+    # Every neighbourhood's claimed length change is what the moved tour measures.
+    rng = np.random.default_rng(len(instance.ids))
+    times = instance.times
+    data = TourData.of(times, instance.scores, np.inf)
+    inner = [int(k) for k in instance.customers]
+    rng.shuffle(inner)
+    t = np.array([instance.start, *inner[: len(inner) // 2 + 1], instance.end])
+    base = tour_ops.length(data, t)
+    delta, i, j = tour_ops.best_two_opt(data, t)
+    if delta < 0:
+        moved = tour_ops.apply_two_opt(t, i, j)
+        assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
+    delta, move = tour_ops.best_or_opt(data, t)
+    if delta < 0:
+        moved = tour_ops.apply_or_opt(t, move)
+        assert sorted(moved) == sorted(t)
+        assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
+    open_ = np.ones(instance.n, dtype=bool)
+    open_[t] = False
+    swap = tour_ops.best_swap(data, t, open_)
+    if swap is not None:
+        (gain, change), move = swap
+        moved = tour_ops.apply_swap(t, move)
+        assert tour_ops.length(data, moved) - base == pytest.approx(change, abs=1e-9)
+        assert instance.scores[moved].sum() - instance.scores[t].sum() == pytest.approx(gain)
+    shorter = tour_ops.shorten(data, t)
+    assert sorted(shorter) == sorted(t) and shorter[0] == t[0] and shorter[-1] == t[-1]
+    assert tour_ops.length(data, shorter) <= base + 1e-9
+
+
+def test_improve_never_loses(tiny_closed):
+    data = TourData.of(tiny_closed.times, tiny_closed.scores, tiny_closed.budget)
+    start = np.array([0, 1, 0])
+    better = improve(data, start)
+    checked = check(tiny_closed, tiny_closed.ids_of(better))
+    assert checked.score >= tiny_closed.scores[[0, 1]].sum()
+
+
+def _paper_like(n: int, budget: float, seed: int) -> Instance:
+    rng = np.random.default_rng(seed)
+    coords = np.clip(rng.normal(0, 1, (n, 2)), -1, 1)
+    coords[0] = 0
+    scores = np.clip(rng.normal(5, 2.5, n), 0, 10)
+    return Instance.from_coordinates(coords, scores, budget=budget, speed_kmh=70)
+
+
+def test_same_seed_same_tour():
+    instance = _paper_like(60, 6, seed=1)
+    first = solve(instance, "heuristic", seed=4, max_iterations=40)
+    again = solve(instance, "heuristic", seed=4, max_iterations=40)
+    check_result(instance, first)
+    assert first.tour == again.tour
+    assert first.stats == again.stats
+
+
+def test_improvements_never_lose_their_start():
+    # greedy-2opt starts from the paper's greedy tour, the search from the added-time greedy
+    for budget in (4, 8):
+        instance = _paper_like(60, budget, seed=2)
+        greedy = solve(instance, "greedy")
+        improved = solve(instance, "greedy-2opt")
+        searched = solve(instance, "heuristic", max_iterations=30)
+        for result in (greedy, improved, searched):
+            check_result(instance, result)
+        assert greedy.score <= improved.score + 1e-9
+        assert solve(instance, "greedy-added").score <= searched.score + 1e-9
+
+
+def test_warm_start_and_time_limit():
+    instance = _paper_like(50, 6, seed=5)
+    first = solve(instance, "greedy")
+    warm = solve(instance, "heuristic", initial=first.tour, time_limit=0.05)
+    check_result(instance, warm)
+    assert warm.score >= first.score - 1e-9
+    rescored = instance.with_scores(instance.scores[::-1])
+    again = solve(rescored, "heuristic", initial=warm.tour, max_iterations=10)
+    check_result(rescored, again)
+
+
+def test_infeasible_warm_start_is_an_input_error():
+    instance = _paper_like(20, 1, seed=0)
+    everything = instance.ids_of([0, *instance.customers, 0])
+    with pytest.raises(InputError, match="initial"):
+        solve(instance, "heuristic", initial=everything, max_iterations=1)
+
+
+def test_path_over_budget_is_infeasible():
+    instance = Instance.from_coordinates([(0, 0), (5, 0), (1, 1)], [1, 1, 1], budget=4, end=1)
+    for method in LOCAL:
+        result = solve(instance, method, max_iterations=5)
+        assert result.status == "infeasible"
+        check_result(instance, result)
+
+
+def _known_optima(op_dir, prefix):
+    with open(op_dir / "known_values.csv", newline="") as handle:
+        for row in csv.DictReader(handle):
+            if row["set"].startswith(prefix) and row["proven_optimal"] == "true":
+                yield op_dir / row["instance"], float(row["best_known"])
+
+
+def test_tsiligirides_never_above_the_optimum(op_dir):
+    read_kul = pytest.importorskip("cachetraj.io").read_kul
+    gaps = []
+    for path, optimum in _known_optima(op_dir, "tsiligirides"):
+        instance = read_kul(path)
+        result = solve(instance, "heuristic", max_iterations=60)
+        score = check_result(instance, result).score
+        assert score <= optimum + 1e-6, path.name
+        gaps.append((optimum - score) / optimum)
+    assert len(gaps) == 49
+    # a mean gap, not an exact value: the search is a heuristic
+    assert np.mean(gaps) < 0.01
