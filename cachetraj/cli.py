@@ -195,10 +195,10 @@ def _check_choice(value: str, choices: Any, field: str, what: str) -> None:
 
 
 def _check_output(path: Path, force: bool) -> None:
-    if path.exists() and not force:
-        raise InputError("exists; pass --force to overwrite it", source=str(path))
     if path.is_dir():
         raise InputError("is a directory", source=str(path))
+    if path.exists() and not force:
+        raise InputError("exists; pass --force to overwrite it", source=str(path))
     if not path.parent.is_dir():
         raise InputError(f"folder {str(path.parent)!r} does not exist", source=str(path))
 

@@ -76,6 +76,16 @@ def test_explicit_formats(tmp_path, form):
     assert instance.coords is None
 
 
+def test_explicit_with_display_coordinates(tmp_path):
+    display = "DISPLAY_DATA_SECTION\n1 0 0\n2 3 0\n3 3 4\n4 0 4\n"
+    text = explicit("UPPER_ROW", MATRICES["UPPER_ROW"]).replace(
+        "NODE_SCORE", display + "NODE_SCORE"
+    )
+    instance = read_oplib(write(tmp_path, text))
+    assert instance.coords.tolist() == [[0, 0], [3, 0], [3, 4], [0, 4]]
+    assert instance.metric.kind == "explicit"
+
+
 def test_sections_in_any_order_and_rounding(tmp_path):
     text = EUC.replace("2 3 0", "2 3.4 0.2").replace("NAME : rect\n", "")
     score_block = "NODE_SCORE_SECTION\n1 7\n2 1\n3 2\n4 3\n"

@@ -47,7 +47,8 @@ def read_oplib(path: str | Path) -> Instance:
     -------
     Instance
         Ids are the node numbers, the tour is closed at the depot, the budget is
-        ``COST_LIMIT``. Coordinates are the node (or display) coordinates, if any.
+        ``COST_LIMIT``. Coordinates are the node (or display) coordinates as written (for
+        ``GEO``: latitude, longitude in DDD.MM), if any.
 
     Raises
     ------
@@ -66,10 +67,11 @@ def read_oplib(path: str | Path) -> Instance:
     coords = None
     if kind == "EXPLICIT":
         metric: Metric = MatrixTime(_explicit_matrix(spec, sections, n, source))
-        if "DISPLAY_DATA_SECTION" in sections:
-            coords = _node_table(
-                sections["DISPLAY_DATA_SECTION"], n, 2, "DISPLAY_DATA_SECTION", source
-            )
+        # Coordinates of an explicit instance only serve plots.
+        for name in ("DISPLAY_DATA_SECTION", "NODE_COORD_SECTION"):
+            if name in sections:
+                coords = _node_table(sections[name], n, 2, name, source)
+                break
     elif kind in _COORD_TYPES:
         coords = _node_table(
             _section(sections, "NODE_COORD_SECTION", source), n, 2, "NODE_COORD_SECTION", source
