@@ -10,6 +10,10 @@ Built on :func:`cachetraj.models.build_utd_model` (same ``x``, ``y``, constraint
 * objective ``reward``: maximise ``sum w_if served[i, f]`` (the UTD ``objective`` is kept but
   deactivated).
 
+Valid inequalities tighten the relaxation: ``served_capacity[i]``:
+``sum_f size_f served[i, f] <= capacity * y[i]`` (the files served at ``i`` are on board, and
+none is served unless ``i`` is visited).
+
 ``served`` may be continuous: its objective coefficient is positive and it is bounded only by
 ``y[i]`` and ``cached[f]``, so at an optimum ``served = min(y[i], cached[f])``, which is 0 or 1
 once ``y`` and ``cached`` are integral. Start and end are always visited (their ``y`` is fixed
@@ -45,7 +49,8 @@ def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.Concret
     pyomo.environ.ConcreteModel
         The UTD model's components plus ``F`` (file indices), ``cached``, ``capacity_limit``
         (absent if every size is 0), ``SERVED`` (pairs), ``served``, ``served_visit``,
-        ``served_cache`` and the active objective ``reward``; plain attribute ``catalogue``.
+        ``served_cache``, ``served_capacity`` and the active objective ``reward``; plain
+        attribute ``catalogue``.
     """
     check_alignment(instance, catalogue)
     m = build_utd_model(instance)
@@ -71,6 +76,18 @@ def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.Concret
         rule=lambda m, i, f: pyo.Constraint.Skip if i in fixed_visit else m.served[i, f] <= m.y[i],
     )
     m.served_cache = pyo.Constraint(m.SERVED, rule=lambda m, i, f: m.served[i, f] <= m.cached[f])
+    by_location: dict[int, list[int]] = {}
+    for i, f in pairs:
+        if catalogue.sizes[f] > 0:
+            by_location.setdefault(i, []).append(f)
+
+    def served_capacity_rule(m, i):
+        if sum(catalogue.sizes[f] for f in by_location[i]) <= catalogue.capacity:
+            return pyo.Constraint.Skip  # all of i's files fit: the row is implied
+        load = sum(float(catalogue.sizes[f]) * m.served[i, f] for f in by_location[i])
+        return load <= catalogue.capacity * m.y[i]
+
+    m.served_capacity = pyo.Constraint(sorted(by_location), rule=served_capacity_rule)
     m.objective.deactivate()
     m.reward = pyo.Objective(
         expr=sum(float(weights[i, f]) * m.served[i, f] for i, f in pairs), sense=pyo.maximize

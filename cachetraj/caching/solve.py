@@ -1,0 +1,338 @@
+"""Solving the joint tour-and-cache problem: one entry point, exact and heuristic methods.
+
+``exact`` solves :func:`~cachetraj.caching.model.build_caching_model` with one of the
+project's subtour-cut engines, unchanged:
+
+``scip`` (default)
+    Branch-and-cut, :func:`cachetraj.solve.branch_and_cut.solve_model`: subtour cuts
+    separated at fractional points in every node.
+``highs-loop``
+    The paper's loop on HiGHS (as :mod:`cachetraj.solve.highs_loop` for UTD, same HiGHS
+    settings): solve, cut the integer solution's subtours off, solve again, until one tour.
+    Every round restarts branch-and-bound; on the joint model this is far slower than
+    ``scip`` (20 locations x 20 files: no proof in 60 s against 3 s).
+
+Both give every tour they meet to the incumbent, which carries the best cache for it (an
+exact knapsack), and report the least proven upper bound; on the time limit the best pair,
+the bound and the gap are returned, as for UTD. The alternating heuristic (greedy tours)
+provides the first incumbent and the solver's start.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import pyomo.environ as pyo
+from pyomo.contrib.appsi.base import TerminationCondition
+from pyomo.contrib.appsi.solvers import Highs
+
+from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.heuristics import (
+    alternating,
+    cache_for_tour,
+    caching_result,
+    greedy_baseline,
+    most_popular,
+)
+from cachetraj.caching.model import build_caching_model, check_alignment
+from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.models.utd import add_subtour_cut, reachable, tour_from_values
+from cachetraj.result import Result
+from cachetraj.solve.branch_and_cut import solve_model
+from cachetraj.solve.highs_loop import HIGHS_OPTIONS
+from cachetraj.solve.separation import integer_subtours
+
+#: Relative reward-to-bound distance accepted as a proof of optimality.
+PROVEN = 1e-6
+
+
+def solve_caching(
+    instance: Instance,
+    catalogue: Catalogue,
+    *,
+    method: str = "exact",
+    time_limit: float | None = None,
+    seed: int = 0,
+    **options,
+) -> Result:
+    """Choose a tour and a cache for ``instance`` and ``catalogue``.
+
+    Parameters
+    ----------
+    instance
+        Locations, travel times, budget, start and end (its scores are not used: rewards
+        come from the catalogue).
+    catalogue
+        Files, capacity, demand and popularity, rows in the instance's location order.
+    method
+        ``exact`` (the joint model, lazy subtour cuts on HiGHS), ``alternating`` (tour/cache
+        alternation), ``most-popular`` (baseline: globally most popular files, then the tour),
+        ``greedy`` (the most-popular cache with the paper's greedy tour).
+    time_limit
+        Wall-clock seconds for the whole solve; ``None``: no limit.
+    seed
+        Seed of randomised steps.
+    **options
+        Passed to the method (e.g. ``tour_method="greedy"``, ``starts=8``).
+
+    Returns
+    -------
+    Result
+        ``tour`` (location ids), ``cache`` (file ids, catalogue order), ``score`` = total
+        reward, ``status``, and for ``exact`` a ``bound``.
+    """
+    try:
+        function = CACHING_METHODS[method]
+    except KeyError:
+        choices = ", ".join(CACHING_METHODS)
+        raise ValueError(f"unknown caching method {method!r}; choose one of {choices}") from None
+    return function(instance, catalogue, time_limit=time_limit, seed=seed, **options)
+
+
+def solve_exact(
+    instance: Instance,
+    catalogue: Catalogue,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    engine: str = "scip",
+    warm_start: bool = True,
+    log: bool = False,
+) -> Result:
+    """Optimal tour and cache of the joint model (see the module docstring).
+
+    Parameters
+    ----------
+    instance, catalogue
+        The problem.
+    time_limit
+        Wall-clock seconds for everything (heuristic start and model building included).
+    seed
+        The solver's random seed and the starting heuristic's.
+    engine
+        ``scip`` (branch-and-cut, :func:`cachetraj.solve.branch_and_cut.solve_model`) or
+        ``highs-loop`` (the paper's solve-and-cut loop on HiGHS).
+    warm_start
+        Start from the alternating heuristic's pair (greedy tours).
+    log
+        Print the solver's log (and, for ``highs-loop``, a line per round).
+
+    Returns
+    -------
+    Result
+        ``optimal``, ``time_limit`` (best pair, least bound, gap), ``feasible`` (a solver
+        tour overran the budget in exact arithmetic: no proof) or ``infeasible``.
+    """
+    began = time.perf_counter()
+    if engine not in ENGINES:
+        raise ValueError(f"unknown exact engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    method = f"exact/{engine}"
+    check_alignment(instance, catalogue)
+    deadline = None if time_limit is None else began + time_limit
+    s, e = instance.start, instance.end
+    if not instance.closed and instance.times[s, e] > instance.budget + BUDGET_TOL:
+        return Result.infeasible(method, runtime_s=time.perf_counter() - began)
+
+    incumbent = _Incumbent(instance, catalogue)
+    if warm_start:
+        share = None if time_limit is None else 0.1 * time_limit
+        start = alternating(instance, catalogue, time_limit=share, seed=seed, tour_method="greedy")
+        incumbent.offer([instance.index(location) for location in start.tour])
+    model = build_caching_model(instance, catalogue)
+    stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
+    status, bound, engine_stats = ENGINES[engine](
+        model, incumbent, deadline=deadline, seed=seed, warm_start=warm_start, log=log
+    )
+    stats.update(engine_stats)
+    return caching_result(
+        instance,
+        catalogue,
+        incumbent.tour,
+        incumbent.cache,
+        method=method,
+        status=status,
+        began=began,
+        bound=incumbent.reward if status == "optimal" else max(bound, incumbent.reward),
+        stats=stats,
+    )
+
+
+def _trivial_bound(model: pyo.ConcreteModel) -> float:
+    """Reward of visiting every reachable location with the whole catalogue on board."""
+    catalogue = model.catalogue
+    everywhere = list(reachable(model.instance).nonzero()[0])
+    return catalogue.reward(everywhere, range(catalogue.n_files))
+
+
+def _proven(bound: float, reward: float) -> bool:
+    return bound - reward <= PROVEN * max(1.0, abs(reward))
+
+
+def _branch_and_cut(
+    model: pyo.ConcreteModel,
+    incumbent: _Incumbent,
+    *,
+    deadline: float | None,
+    seed: int,
+    warm_start: bool,
+    log: bool,
+) -> tuple[str, float, dict]:
+    remaining = None if deadline is None else max(0.0, deadline - time.perf_counter())
+    outcome = solve_model(
+        model,
+        time_limit=remaining,
+        seed=seed,
+        start_tour=incumbent.tour if warm_start else None,
+        verbose=log,
+    )
+    stats = dict(outcome["stats"])
+    if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
+        raise RuntimeError("SCIP found the joint model infeasible")
+    bound = _trivial_bound(model) if outcome["bound"] is None else outcome["bound"]
+    fits = outcome["tour"] is None or incumbent.offer(outcome["tour"])
+    if outcome["status"] != "optimal":
+        return "time_limit", bound, stats
+    return ("optimal" if fits and _proven(bound, incumbent.reward) else "feasible"), bound, stats
+
+
+def _highs_loop(
+    model: pyo.ConcreteModel,
+    incumbent: _Incumbent,
+    *,
+    deadline: float | None,
+    seed: int,
+    warm_start: bool,
+    log: bool,
+) -> tuple[str, float, dict]:
+    s, e = model.start, model.end
+    stats = {"rounds": 0, "cuts": 0, "highs_s": 0.0}
+    bound = _trivial_bound(model)
+    solver = _persistent_highs(model, seed=seed, log=log, warm_start=warm_start)
+    arcs = list(model.A)
+    arc_vars = [model.x[a] for a in arcs]
+    while True:
+        if deadline is not None:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                return "time_limit", bound, stats
+            solver.config.time_limit = remaining
+        if warm_start:
+            _set_start(model, incumbent.tour, incumbent.cache)
+        tick = time.perf_counter()
+        results = solver.solve(model)
+        stats["highs_s"] += time.perf_counter() - tick
+        stats["rounds"] += 1
+        condition = results.termination_condition
+        if condition not in (TerminationCondition.optimal, TerminationCondition.maxTimeLimit):
+            raise RuntimeError(f"HiGHS stopped with {condition} in round {stats['rounds']}")
+        if results.best_objective_bound is not None:
+            # a relaxation of the true problem: its bound holds for the true optimum
+            bound = min(bound, results.best_objective_bound)
+        if results.best_feasible_objective is None:
+            return "time_limit", bound, stats
+        primals = solver.get_primals(vars_to_load=arc_vars)
+        values = {a: primals[v] for a, v in zip(arcs, arc_vars, strict=True)}
+        tour = tour_from_values(model, values)
+        fits = incumbent.offer(tour)
+        if condition == TerminationCondition.maxTimeLimit:
+            return "time_limit", bound, stats
+        new_rows = [
+            add_subtour_cut(model, subset, k)
+            for subset in integer_subtours(values, s, e)
+            for k in sorted(subset)
+        ]
+        stats["cuts"] += len(new_rows)
+        if not new_rows and not fits:
+            new_rows.append(_nogood(model, tour))
+        if log:
+            print(
+                f"round {stats['rounds']}: bound {bound:g}, best reward {incumbent.reward:g}, "
+                f"{stats['cuts']} cuts"
+            )
+        if not new_rows:
+            return ("optimal" if _proven(bound, incumbent.reward) else "feasible"), bound, stats
+        solver.add_constraints(new_rows)
+
+
+class _Incumbent:
+    """The best feasible (tour, cache) seen; the cache is always the tour's best."""
+
+    def __init__(self, instance: Instance, catalogue: Catalogue):
+        self.instance, self.catalogue = instance, catalogue
+        self.tour: list[int] = [instance.start, instance.end]
+        self.cache = cache_for_tour(catalogue, self.tour)
+        self.reward = catalogue.reward(self.tour, self.cache)
+
+    def offer(self, tour: Sequence[int]) -> bool:
+        """Keep ``tour`` (with its best cache) if it fits and beats the incumbent; say if it
+        fits the budget in exact arithmetic."""
+        times = self.instance.times
+        length = float(sum(times[a, b] for a, b in zip(tour, tour[1:], strict=False)))
+        if length > self.instance.budget + BUDGET_TOL:
+            return False
+        cache = cache_for_tour(self.catalogue, tour)
+        reward = self.catalogue.reward(tour, cache)
+        if reward > self.reward:
+            self.tour, self.cache, self.reward = list(tour), cache, reward
+        return True
+
+
+def _persistent_highs(model: pyo.ConcreteModel, *, seed: int, log: bool, warm_start: bool):
+    solver = Highs()
+    solver.config.load_solution = False
+    solver.config.stream_solver = log
+    solver.config.warmstart = warm_start
+    solver.config.mip_gap = 0.0
+    solver.highs_options = {**HIGHS_OPTIONS, "random_seed": seed}
+    # new rows are handed over explicitly, so the model is not rescanned every round
+    for flag in (
+        "check_for_new_or_removed_constraints",
+        "check_for_new_or_removed_vars",
+        "check_for_new_or_removed_params",
+        "check_for_new_objective",
+        "update_constraints",
+        "update_vars",
+        "update_params",
+        "update_named_expressions",
+        "update_objective",
+    ):
+        setattr(solver.update_config, flag, False)
+    solver.set_instance(model)
+    return solver
+
+
+def _set_start(model: pyo.ConcreteModel, tour: Sequence[int], cache: Sequence[int]) -> None:
+    """Give the variables the values of the pair (read by HiGHS as a MIP start)."""
+    used = set(zip(tour, tour[1:], strict=False))
+    for arc in model.A:
+        model.x[arc].set_value(1.0 if arc in used else 0.0)
+    visited = set(tour)
+    for i in model.N:
+        if not model.y[i].fixed:
+            model.y[i].set_value(1.0 if i in visited else 0.0)
+    on_board = set(cache)
+    for f in model.F:
+        model.cached[f].set_value(1.0 if f in on_board else 0.0)
+    for i, f in model.SERVED:
+        model.served[i, f].set_value(1.0 if i in visited and f in on_board else 0.0)
+
+
+def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
+    """Cut off exactly the arcs of ``tour``: HiGHS accepted it within its tolerances but it
+    overruns the budget in exact arithmetic (valid: any tour with these arcs is as long)."""
+    if not hasattr(model, "budget_nogoods"):
+        model.budget_nogoods = pyo.ConstraintList()
+    arcs = list(zip(tour, tour[1:], strict=False))
+    return model.budget_nogoods.add(sum(model.x[a] for a in arcs) <= len(arcs) - 1)
+
+
+#: exact engines: name -> function(model, incumbent, *, deadline, seed, warm_start, log)
+ENGINES = {"scip": _branch_and_cut, "highs-loop": _highs_loop}
+
+CACHING_METHODS = {
+    "exact": solve_exact,
+    "alternating": alternating,
+    "most-popular": most_popular,
+    "greedy": greedy_baseline,
+}
