@@ -9,8 +9,9 @@ import pytest
 from conftest import tiny_instances
 from hypothesis import given, settings
 
-from cachetraj import Instance, check_result, solve
+from cachetraj import Instance, check_result
 from cachetraj.heuristics.greedy import greedy, greedy_added, greedy_tour
+from cachetraj.methods import solve
 from cachetraj.solve.enumerate import solve_brute_force
 
 

@@ -9,10 +9,11 @@ import pytest
 from conftest import tiny_instances
 from hypothesis import given, settings
 
-from cachetraj import InputError, Instance, check, check_result, solve
+from cachetraj import InputError, Instance, check, check_result
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.local_search import improve
 from cachetraj.heuristics.tour_ops import TourData
+from cachetraj.methods import solve
 from cachetraj.solve.enumerate import solve_brute_force
 
 LOCAL = ("greedy-2opt", "heuristic")
