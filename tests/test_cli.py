@@ -155,7 +155,7 @@ BAD_SCENARIOS = [
     (TOML.replace("[uav]", "[uav"), CSV, "TOML syntax error"),
     (TOML.replace("speed_kmh", "speed_kph"), CSV, "uav.speed_kph: unknown key"),
     (TOML.replace('"p.csv"', '"q.csv"'), CSV, "q.csv: file not found"),
-    (TOML, CSV.replace("score", "points"), "missing column(s) score"),
+    (TOML, CSV.replace("score", "points"), "p.csv: missing column score (each location's reward)"),
     (TOML, CSV + "A,1,1,1\n", "duplicate id 'A'"),
     (TOML.replace('"base"', '"home"'), CSV, "uav.start: 'home' is not a location id"),
     (TOML + 'end = "nowhere"\n', CSV, "locations.end: unknown key"),

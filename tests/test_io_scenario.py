@@ -103,8 +103,10 @@ def test_caching_scenario_delegates_the_table(tmp_path):
     bad = TOML + "[caching]\ncapacity_fraction = 0.5\nzipf = { files = 4, colour = 2 }\n"
     with pytest.raises(InputError, match="caching.zipf.colour"):
         load_scenario(write(tmp_path, bad, csv))
-    with pytest.raises(InputError, match="missing column.s. demand"):
+    with pytest.raises(InputError, match="missing column demand .a scenario with a .caching."):
         load_scenario(write(tmp_path, toml, CSV))
+    with pytest.raises(InputError, match="missing column score .a demand column needs a .caching."):
+        load_scenario(write(tmp_path, TOML, csv))
 
 
 def toml_with(old: str, new: str) -> str:

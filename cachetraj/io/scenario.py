@@ -184,7 +184,16 @@ def _read_locations(
     path = base_dir / file
     table_source = str(path)
     value_column = "demand" if caching else "score"
-    frame = read_table(path, ("id", "x_km", "y_km", value_column))
+    frame = read_table(path, ("id", "x_km", "y_km"))
+    if value_column not in frame.columns:
+        why = (
+            "a scenario with a [caching] table gives each location's demand"
+            if caching
+            else "a demand column needs a [caching] table in the scenario"
+            if "demand" in frame.columns
+            else "each location's reward"
+        )
+        raise InputError(f"missing column {value_column} ({why})", source=table_source)
     if frame.empty:
         raise InputError("no locations listed", source=table_source)
     ids = frame["id"]
