@@ -27,6 +27,7 @@ from cachetraj.errors import InputError
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
     "solve": "cachetraj.cli:add_solve_command",
+    "check": "cachetraj.cli:add_check_command",
     "sweep": "cachetraj.cli_experiments:add_sweep_command",
     "reproduce": "cachetraj.cli_experiments:add_reproduce_command",
 }
@@ -118,11 +119,7 @@ def run_solve(args: argparse.Namespace) -> int:
 
     instance, catalogue, unit = _load(args.path)
     if args.budget is not None:
-        if not (math.isfinite(args.budget) and args.budget >= 0):
-            raise InputError(
-                f"must be a non-negative number, got {args.budget:g}", field="--budget"
-            )
-        instance = instance.with_budget(args.budget)
+        instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
     # Only JSON goes to stdout in --json mode: anything a solver prints is sent to stderr.
     redirect = contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext()
@@ -215,6 +212,67 @@ def _check_plot_format(path: Path) -> None:
             f"{', '.join('.' + ext for ext in sorted(formats))}",
             source=str(path),
         )
+
+
+# -- check ----------------------------------------------------------------------------------
+def add_check_command(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``cachetraj check``."""
+    parser = subparsers.add_parser(
+        "check",
+        help="check a tour against an instance",
+        description=(
+            "Check that a tour (location ids from start to end) is feasible for a scenario or "
+            "benchmark instance and recompute its length and score. Exit status 0: feasible; "
+            "1: not a feasible tour; 2: bad input."
+        ),
+    )
+    parser.add_argument("path", metavar="PATH", type=Path, help="a .toml, .oplib or .txt file")
+    tour = parser.add_mutually_exclusive_group(required=True)
+    tour.add_argument("--tour", help="location ids, separated by spaces or commas")
+    tour.add_argument(
+        "--csv", type=Path, metavar="FILE", help="a CSV with an id column (as solve --csv writes)"
+    )
+    parser.add_argument("--budget", type=float, help="override the file's budget")
+    parser.set_defaults(run=run_check)
+
+
+def run_check(args: argparse.Namespace) -> int:
+    """``cachetraj check``: the independent checker on a given tour."""
+    from cachetraj.check import check
+    from cachetraj.errors import TourError
+
+    instance, _, unit = _load(args.path)
+    if args.budget is not None:
+        instance = instance.with_budget(_budget(args.budget))
+    tokens = args.tour.replace(",", " ").split() if args.tour is not None else _csv_ids(args.csv)
+    # Ids typed or read as text: match them to the instance's ids (ints for benchmarks).
+    by_text = {str(location): location for location in instance.ids}
+    tour = [by_text.get(token, token) for token in tokens]
+    try:
+        checked = check(instance, tour)
+    except TourError as error:
+        print(f"cachetraj: not a feasible tour: {error}", file=sys.stderr)
+        return 1
+    print(
+        f"feasible: {len(set(tour))} locations, length {checked.length:.6g} of "
+        f"{instance.budget:.6g}{unit}, score {checked.score:.6g}"
+    )
+    return 0
+
+
+def _csv_ids(path: Path) -> list[str]:
+    from cachetraj.io.files import read_text
+
+    rows = list(csv.DictReader(read_text(path).splitlines()))
+    if not rows or "id" not in rows[0]:
+        raise InputError("needs a header line with an id column", source=str(path))
+    return [row["id"].strip() for row in rows if row["id"] and row["id"].strip()]
+
+
+def _budget(value: float) -> float:
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(f"must be a non-negative number, got {value:g}", field="--budget")
+    return value
 
 
 # -- output ---------------------------------------------------------------------------------

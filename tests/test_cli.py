@@ -264,3 +264,42 @@ def test_console_script(tmp_path):
     )
     assert bad.returncode == 2
     assert bad.stderr == f"cachetraj: error: {tmp_path / 'missing.toml'}: file not found\n"
+
+
+def test_check_round_trip_and_infeasible_tours(capsys, tmp_path, greedy):
+    out = tmp_path / "tour.csv"
+    record = run_json(capsys, "solve", DEMO, "--method", "greedy", "--csv", out)
+    status, stdout, _ = run(capsys, "check", DEMO, "--csv", out)
+    assert status == 0
+    assert f"score {record['score']:.6g}" in stdout and "of 7 min" in stdout
+    status, stdout, _ = run(capsys, "check", DEMO, "--tour", "depot,school, clinic depot")
+    # 0.6946 + 0.7649 + 0.6021 km at 70 km/h.
+    assert (status, stdout) == (0, "feasible: 3 locations, length 1.76705 of 7 min, score 17\n")
+    for tour, message in [
+        ("depot windpark village-nw depot", "over the budget 7"),
+        ("depot school school depot", "visited twice"),
+        ("depot nowhere depot", "unknown location id 'nowhere'"),
+    ]:
+        status, _, err = run(capsys, "check", DEMO, "--tour", tour)
+        assert status == 1 and message in err
+    status, _, err = run(capsys, "check", DEMO, "--tour", "depot school depot", "--budget", "1")
+    assert status == 1 and "over the budget 1" in err
+
+
+@pytest.mark.skipif(not OP_DIR.is_dir(), reason="no benchmark data")
+def test_check_benchmark_ids(capsys):
+    status, stdout, _ = run(
+        capsys,
+        "check",
+        OP_DIR / "tsiligirides/set1/tsiligirides_problem_1_budget_05.txt",
+        "--tour",
+        "1 29 2",
+    )
+    assert (status, stdout) == (0, "feasible: 3 locations, length 4.14257 of 5, score 10\n")
+
+
+def test_check_bad_tour_file(capsys, tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("order,name\n0,depot\n")
+    status, _, err = run(capsys, "check", DEMO, "--csv", bad)
+    assert status == 2 and "bad.csv: needs a header line with an id column" in err
