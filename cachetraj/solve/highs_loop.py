@@ -22,6 +22,7 @@ from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import add_subtour_cut, build_utd_model, reachable, tour_from_values
 from cachetraj.result import Result
+from cachetraj.solve.fractional import fractional_subtours
 from cachetraj.solve.separation import integer_subtours
 
 METHOD = "exact/highs-loop"
@@ -89,6 +90,7 @@ def solve_highs_loop(
     mip_gap: float = 0.0,
     cuts_per_subtour: Literal["one", "all"] = "all",
     warm_start: bool = True,
+    root_cuts: bool = True,
     log: bool = False,
     **_,
 ) -> Result:
@@ -173,6 +175,8 @@ def solve_highs_loop(
     solver.set_instance(model)
     arcs = list(model.A)
     arc_vars = [model.x[a] for a in arcs]
+    if root_cuts:
+        _root_cuts(solver, model, deadline, stats)
 
     while True:
         if deadline is not None:
@@ -220,6 +224,37 @@ def solve_highs_loop(
             proven = bound - incumbent.score <= _PROVEN * max(1.0, abs(incumbent.score))
             return finish("optimal" if proven else "feasible")
         solver.add_constraints(new_rows)
+
+
+def _root_cuts(solver: Highs, model: pyo.ConcreteModel, deadline: float | None, stats: dict):
+    """Cut the LP relaxation's fractional subtours until none is violated (or time is up)."""
+    options = solver.highs_options
+    solver.highs_options = {**options, "solve_relaxation": True}
+    arcs = list(model.A)
+    optional = [i for i in model.N if not model.y[i].fixed]
+    variables = [model.x[a] for a in arcs] + [model.y[i] for i in optional]
+    stats["root_rounds"] = stats["root_cuts"] = 0
+    tick = time.perf_counter()
+    while deadline is None or time.perf_counter() < deadline:
+        if deadline is not None:
+            solver.config.time_limit = deadline - time.perf_counter()
+        results = solver.solve(model)
+        if results.termination_condition != TerminationCondition.optimal:
+            break
+        primals = solver.get_primals(vars_to_load=variables)
+        found = fractional_subtours(
+            {a: primals[model.x[a]] for a in arcs},
+            {i: primals[model.y[i]] for i in optional},
+            model.start,
+            model.end,
+        )
+        stats["root_rounds"] += 1
+        if not found:
+            break
+        solver.add_constraints([add_subtour_cut(model, subset, k) for subset, k in found])
+        stats["root_cuts"] += len(found)
+    stats["root_s"] = time.perf_counter() - tick
+    solver.highs_options = {**options, "solve_relaxation": False}  # HiGHS keeps options set
 
 
 def _best_node(instance: Instance, subset: set[int]) -> int:
