@@ -72,7 +72,8 @@ def _dynamic_programming(values: np.ndarray, sizes: np.ndarray, capacity: int) -
 
 
 def _branch_and_bound(values: np.ndarray, sizes: np.ndarray, capacity: float) -> np.ndarray:
-    order = np.argsort(-values / sizes, kind="stable")
+    with np.errstate(over="ignore"):  # a tiny size gives an infinite ratio: first, rightly
+        order = np.argsort(-values / sizes, kind="stable")
     v, w = values[order], sizes[order]
     n = len(v)
 
