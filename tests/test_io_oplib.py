@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cachetraj import InputError, check
 from cachetraj.io import read_instance, read_oplib, read_oplib_tour
@@ -175,3 +177,52 @@ def test_missing_and_unknown_files(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(InputError, match="not a UTF-8 text file"):
         read_oplib(binary)
+
+
+FORMATS = [
+    "FULL_MATRIX",
+    *(
+        f"{part}_{order}"
+        for part in ("UPPER", "LOWER", "UPPER_DIAG", "LOWER_DIAG")
+        for order in ("ROW", "COL")
+    ),
+]
+
+
+def _listed(matrix: np.ndarray, form: str) -> list[int]:
+    """The numbers of a matrix in the order TSPLIB's definition of the format lists them."""
+    n = len(matrix)
+    if form == "FULL_MATRIX":
+        return matrix.ravel().tolist()
+    part, _, order = form.rpartition("_")
+
+    def keep(i: int, j: int) -> bool:
+        return (i < j if part.startswith("UPPER") else i > j) or ("DIAG" in part and i == j)
+
+    cells = [(i, j) if order == "ROW" else (j, i) for i in range(n) for j in range(n)]
+    return [int(matrix[i, j]) for i, j in cells if keep(i, j)]
+
+
+@pytest.mark.parametrize("form", FORMATS)
+@settings(max_examples=10, deadline=None)
+@given(n=st.integers(1, 7), data=st.data())
+def test_explicit_round_trip(tmp_path_factory, form, n, data):
+    upper = np.triu(
+        np.array(data.draw(st.lists(st.integers(0, 999), min_size=n * n, max_size=n * n))).reshape(
+            n, n
+        ),
+        1,
+    )
+    matrix = upper + upper.T
+    values = _listed(matrix, form)
+    # Wrap the numbers over lines at random places, as files do.
+    breaks = data.draw(st.lists(st.booleans(), min_size=len(values), max_size=len(values)))
+    weights = "".join(f"{v}{chr(10) if b else ' '}" for v, b in zip(values, breaks, strict=True))
+    scores = "".join(f"{k} {k % 3}\n" for k in range(1, n + 1))
+    text = (
+        f"NAME: r\nTYPE: OP\nDIMENSION: {n}\nCOST_LIMIT: 10\nEDGE_WEIGHT_TYPE: EXPLICIT\n"
+        f"EDGE_WEIGHT_FORMAT: {form}\nEDGE_WEIGHT_SECTION\n{weights}\n"
+        f"NODE_SCORE_SECTION\n{scores}DEPOT_SECTION\n1\n-1\nEOF\n"
+    )
+    path = write(tmp_path_factory.mktemp("oplib"), text)
+    np.testing.assert_array_equal(read_oplib(path).times, matrix)
