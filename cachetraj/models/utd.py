@@ -14,8 +14,10 @@ one: for ``S`` avoiding start and end and ``k`` in ``S``,
 ``sum_{i in S, j not in S} x[i, j] >= y[k]``. They live in ``model.subtour_cuts``, empty at
 build time and filled lazily by the solvers (:func:`add_subtour_cut`).
 
-Locations that fit in no tour (``d(s, i) + d(i, e) > budget``) keep their ``y`` fixed at 0
-and arcs that fit in no tour are not created, so the model stays exact while smaller.
+Locations that fit in no tour (shortest times ``s -> i -> e`` over the budget) keep their
+``y`` fixed at 0 and arcs that fit in no tour are not created, so the model stays exact while
+smaller. Shortest times, not direct ones, because explicit matrices may break the triangle
+inequality.
 """
 
 from __future__ import annotations
@@ -28,11 +30,33 @@ import pyomo.environ as pyo
 from cachetraj.instance import BUDGET_TOL, Instance
 
 
+def shortest_times(times: np.ndarray, source: int) -> np.ndarray:
+    """Shortest travel times from ``source`` to every location (dense Dijkstra).
+
+    They differ from ``times[source]`` where the times break the triangle inequality (an
+    explicit matrix), and only they give valid lower bounds on a tour's length.
+    """
+    dist = np.array(times[source], dtype=float)
+    dist[source] = 0.0
+    done = np.zeros(len(dist), dtype=bool)
+    done[source] = True
+    for _ in range(len(dist) - 1):
+        k = int(np.argmin(np.where(done, np.inf, dist)))
+        done[k] = True
+        dist = np.minimum(dist, dist[k] + times[k])
+    return dist
+
+
+def _detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest times from the start to each location and from each location to the end."""
+    times = instance.times
+    return shortest_times(times, instance.start), shortest_times(times.T, instance.end)
+
+
 def reachable(instance: Instance) -> np.ndarray:
     """Boolean mask of the locations that some feasible tour can visit."""
-    times = instance.times
-    detour = times[instance.start] + times[:, instance.end]
-    mask = detour <= instance.budget + BUDGET_TOL
+    to, back = _detours(instance)
+    mask = to + back <= instance.budget + BUDGET_TOL
     mask[[instance.start, instance.end]] = True
     return mask
 
@@ -41,12 +65,13 @@ def _arcs(instance: Instance, prune: bool) -> list[tuple[int, int]]:
     times = instance.times
     s, e, n = instance.start, instance.end, instance.n
     ok = reachable(instance) if prune else np.ones(n, dtype=bool)
+    to, back = _detours(instance)
     arcs = []
     for i in np.flatnonzero(ok):
         for j in np.flatnonzero(ok):
             if i == j or (not instance.closed and (j == s or i == e)):
                 continue
-            if prune and times[s, i] + times[i, j] + times[j, e] > instance.budget + BUDGET_TOL:
+            if prune and to[i] + times[i, j] + back[j] > instance.budget + BUDGET_TOL:
                 continue
             arcs.append((int(i), int(j)))
     return arcs
