@@ -49,6 +49,7 @@ def heuristic(
     seed: int = 0,
     max_iterations: int | None = None,
     initial: Sequence[Hashable] | None = None,
+    large: bool | None = None,
     **_,
 ) -> Result:
     """Best tour found by iterated local search within the time or iteration budget.
@@ -67,6 +68,11 @@ def heuristic(
     initial
         A feasible tour (location ids, start to end) to start from, e.g. the tour of an
         earlier solve with other scores; by default the paper's greedy (added-time utility).
+        Not used by the large-instance search.
+    large
+        Use the candidate-list search of :mod:`.large` (no dense matrix; needs coordinates).
+        ``None``: when the instance has coordinates and more than :data:`DENSE_LIMIT`
+        locations.
 
     Returns
     -------
@@ -78,7 +84,9 @@ def heuristic(
     if time_limit is None and max_iterations is None:
         time_limit = DEFAULT_TIME_LIMIT
     deadline = np.inf if time_limit is None else began + time_limit
-    if instance.n > DENSE_LIMIT:
+    if large is None:
+        large = instance.n > DENSE_LIMIT and instance.coords is not None
+    if large:
         from cachetraj.heuristics.large import large_heuristic
 
         return large_heuristic(
@@ -108,7 +116,7 @@ def search(
 ) -> tuple[np.ndarray, int, int]:
     """Iterated local search from tour ``t``: ``(best tour, iterations run, best iteration)``."""
     ceiling = float(data.scores[data.scores > 0].sum())
-    current = improve(data, t)
+    current = improve(data, t, deadline)
     current_key = _key(data, current)
     best, best_key, found = current, current_key, 0
     stale = 0
@@ -117,7 +125,7 @@ def search(
         if time.perf_counter() >= deadline or not open_mask(data, best).any():
             break  # out of time, or every location with a score is on the tour
         iteration += 1
-        candidate = _perturb_and_repair(data, current, rng, stale)
+        candidate = _perturb_and_repair(data, current, rng, stale, deadline)
         key = _key(data, candidate)
         if key[0] >= ACCEPT * best_key[0] - tour_ops.EPS:
             current, current_key = candidate, key
@@ -133,7 +141,7 @@ def search(
 
 
 def _perturb_and_repair(
-    data: TourData, t: np.ndarray, rng: np.random.Generator, stale: int
+    data: TourData, t: np.ndarray, rng: np.random.Generator, stale: int, deadline: float
 ) -> np.ndarray:
     interior = len(t) - 2
     if interior > 0:
@@ -151,7 +159,7 @@ def _perturb_and_repair(
     open_ = open_mask(data, kept)
     open_[out] = False
     repaired, _ = tour_ops.insert_greedily(data, kept, open_, noise=NOISE, rng=rng)
-    return improve(data, repaired)
+    return improve(data, repaired, deadline)
 
 
 def _key(data: TourData, t: np.ndarray) -> tuple[float, float]:

@@ -20,23 +20,28 @@ def open_mask(data: TourData, t: np.ndarray) -> np.ndarray:
     return mask
 
 
-def fill_and_shorten(data: TourData, t: np.ndarray, open_: np.ndarray) -> np.ndarray:
+def fill_and_shorten(
+    data: TourData, t: np.ndarray, open_: np.ndarray, deadline: float = np.inf
+) -> np.ndarray:
     """Alternate shortening (2-opt, Or-opt) and ratio insertion until nothing more fits."""
     while True:
-        t = tour_ops.shorten(data, t)
+        t = tour_ops.shorten(data, t, deadline=deadline)
         t, changed = tour_ops.insert_greedily(data, t, open_)
-        if not changed:
+        if not changed or time.perf_counter() >= deadline:
             return t
 
 
-def improve(data: TourData, t: np.ndarray) -> np.ndarray:
+def improve(data: TourData, t: np.ndarray, deadline: float = np.inf) -> np.ndarray:
     """Local optimum for insertion, 2-opt, Or-opt and visited/unvisited exchanges.
 
-    Each accepted move raises the score or keeps it and shortens the tour, so this ends.
+    Each accepted move raises the score or keeps it and shortens the tour, so this ends;
+    past ``deadline`` it returns the tour reached so far (still feasible).
     """
     open_ = open_mask(data, t)
     while True:
-        t = fill_and_shorten(data, t, open_)
+        t = fill_and_shorten(data, t, open_, deadline)
+        if time.perf_counter() >= deadline:
+            return t
         swap = tour_ops.best_swap(data, t, open_)
         if swap is None:
             return t

@@ -9,6 +9,7 @@ symmetric: reversing a segment is priced with prefix sums of both directions.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,15 +121,18 @@ def apply_or_opt(t: np.ndarray, move: tuple) -> np.ndarray:
     return np.concatenate((rest[:at], segment, rest[at:]))
 
 
-def shorten(data: TourData, t: np.ndarray, max_segment: int = 3) -> np.ndarray:
-    """Best-improvement 2-opt and Or-opt until neither shortens the tour."""
-    while True:
+def shorten(
+    data: TourData, t: np.ndarray, max_segment: int = 3, deadline: float = np.inf
+) -> np.ndarray:
+    """Best-improvement 2-opt and Or-opt until neither shortens the tour (or the deadline)."""
+    while time.perf_counter() < deadline:
         sub = data.times[np.ix_(t, t)]
         delta_2, i, j = best_two_opt(data, t, sub)
         delta_or, move = best_or_opt(data, t, max_segment, sub)
         if min(delta_2, delta_or) >= -EPS:
             return t
         t = apply_two_opt(t, i, j) if delta_2 <= delta_or else apply_or_opt(t, move)
+    return t
 
 
 def insertion_costs(data: TourData, t: np.ndarray, candidates: np.ndarray) -> np.ndarray:
