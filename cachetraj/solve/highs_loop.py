@@ -14,6 +14,7 @@ import time
 from collections.abc import Sequence
 from typing import Literal
 
+import numpy as np
 import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 from pyomo.contrib.appsi.solvers import Highs
@@ -231,7 +232,10 @@ def _root_cuts(solver: Highs, model: pyo.ConcreteModel, deadline: float | None, 
     options = solver.highs_options
     solver.highs_options = {**options, "solve_relaxation": True}
     arcs = list(model.A)
+    tails = np.array([i for i, _ in arcs], dtype=int)
+    heads = np.array([j for _, j in arcs], dtype=int)
     optional = [i for i in model.N if not model.y[i].fixed]
+    visits = np.array([pyo.value(model.y[i]) if model.y[i].fixed else 0.0 for i in model.N])
     variables = [model.x[a] for a in arcs] + [model.y[i] for i in optional]
     stats["root_rounds"] = stats["root_cuts"] = 0
     tick = time.perf_counter()
@@ -242,9 +246,12 @@ def _root_cuts(solver: Highs, model: pyo.ConcreteModel, deadline: float | None, 
         if results.termination_condition != TerminationCondition.optimal:
             break
         primals = solver.get_primals(vars_to_load=variables)
+        visits[optional] = [primals[model.y[i]] for i in optional]
         found = fractional_subtours(
-            {a: primals[model.x[a]] for a in arcs},
-            {i: primals[model.y[i]] for i in optional},
+            tails,
+            heads,
+            np.array([primals[model.x[a]] for a in arcs]),
+            visits,
             model.start,
             model.end,
         )

@@ -1,0 +1,128 @@
+"""The paper's lazy subtour-cut loop on HiGHS: exact on tiny instances, limits, statistics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import tiny_instances
+from hypothesis import given, settings
+
+from cachetraj import Instance, check_result, solve
+from cachetraj.solve.enumerate import solve_brute_force
+from cachetraj.solve.exact import ENGINES, solve_exact
+from cachetraj.solve.highs_loop import solve_highs_loop
+
+#: the default loop, and the paper's plain one (integer subtours only, one cut per subtour)
+CONFIGS = {
+    "default": {},
+    "plain": {"root_cuts": False, "cuts_per_subtour": "one", "warm_start": False},
+}
+
+
+def agrees_with_brute_force(instance: Instance, options: dict) -> None:
+    result = solve_highs_loop(instance, **options)
+    check_result(instance, result)
+    expected = solve_brute_force(instance)
+    assert result.status == expected.status
+    assert result.score == pytest.approx(expected.score, abs=1e-6)
+    if result.status == "optimal":
+        assert result.bound == pytest.approx(result.score, abs=1e-6)
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+@settings(max_examples=100, deadline=None)
+@given(instance=tiny_instances(closed=True))
+def test_closed_tours_match_brute_force(instance, config):
+    agrees_with_brute_force(instance, CONFIGS[config])
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+@settings(max_examples=100, deadline=None)
+@given(instance=tiny_instances(closed=False))
+def test_paths_match_brute_force(instance, config):
+    agrees_with_brute_force(instance, CONFIGS[config])
+
+
+def two_clusters() -> Instance:
+    """Two far-apart clusters, each reachable alone: a relaxation without subtour cuts
+    takes both as cycles avoiding the depot, the optimum only one."""
+    coords = [(0, 0), (3, 0), (3.1, 0.1), (3.1, -0.1), (-3, 0), (-3.1, 0.1), (-3.1, -0.1)]
+    return Instance.from_coordinates(coords, [0, 5, 5, 5, 5, 5, 5], budget=6.5)
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_subtours_are_cut(config):
+    instance = two_clusters()
+    result = solve_highs_loop(instance, **CONFIGS[config])
+    check_result(instance, result)
+    assert result.status == "optimal" and result.score == 15
+    cuts = result.stats["cuts"] + result.stats.get("root_cuts", 0)
+    assert cuts > 0
+
+
+def test_plain_loop_needs_rounds():
+    result = solve_highs_loop(two_clusters(), **CONFIGS["plain"])
+    assert result.stats["rounds"] >= 2
+    assert "root_rounds" not in result.stats
+
+
+def test_fixtures(tiny_closed, tiny_path, empty_budget, all_fit):
+    for instance, score in ((tiny_closed, 14), (tiny_path, 12), (empty_budget, 0), (all_fit, 24)):
+        result = solve_highs_loop(instance)
+        check_result(instance, result)
+        assert result.status == "optimal"
+        assert result.score == pytest.approx(score)
+    assert solve_highs_loop(empty_budget).tour == (0, 0)
+
+
+def test_path_out_of_budget_is_infeasible():
+    instance = Instance.from_coordinates([(0, 0), (5, 0), (1, 0)], [1, 2, 3], budget=4, end=1)
+    result = solve_highs_loop(instance)
+    assert result.status == "infeasible"
+    check_result(instance, result)
+
+
+def forty_nodes() -> Instance:
+    rng = np.random.default_rng(7)
+    coords = np.vstack([[0.0, 0.0], rng.uniform(-1, 1, size=(39, 2))])
+    scores = np.concatenate([[0.0], rng.uniform(0, 10, size=39)])
+    return Instance.from_coordinates(coords, scores, budget=8.0, speed_kmh=70.0)
+
+
+@pytest.mark.parametrize("time_limit", [0.0, 0.3, 1.5])
+def test_time_limit_returns_a_bounded_feasible_tour(time_limit):
+    instance = forty_nodes()
+    result = solve_highs_loop(instance, time_limit=time_limit)
+    check_result(instance, result)
+    assert result.status in ("time_limit", "optimal")
+    assert result.bound is not None and result.bound >= result.score - 1e-6
+    assert result.gap is not None and 0 <= result.gap <= 1
+    if result.status == "time_limit":
+        assert result.score >= solve(instance, "greedy").score - 1e-9
+
+
+def test_stats_recorded(tiny_closed):
+    stats = solve_highs_loop(tiny_closed).stats
+    assert stats["rounds"] >= 1
+    assert stats["build_s"] > 0 and stats["highs_s"] > 0
+    assert {"cuts", "nogoods", "root_rounds", "root_cuts"} <= set(stats)
+
+
+def test_positive_gap_still_bounded(tiny_closed):
+    result = solve_highs_loop(tiny_closed, mip_gap=0.5)
+    check_result(instance=tiny_closed, result=result)
+    assert result.status in ("optimal", "feasible")
+    assert result.bound >= result.score
+
+
+def test_bad_cut_choice(tiny_closed):
+    with pytest.raises(ValueError, match="cuts_per_subtour"):
+        solve_highs_loop(tiny_closed, cuts_per_subtour="some")
+
+
+def test_exact_dispatch(tiny_closed):
+    result = solve(tiny_closed, "exact", engine="highs-loop")
+    assert result.method == "exact/highs-loop" and result.score == 14
+    assert "highs-loop" in ENGINES
+    with pytest.raises(ValueError, match="unknown exact engine"):
+        solve_exact(tiny_closed, engine="gurobi")
