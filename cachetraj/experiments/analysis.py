@@ -63,7 +63,8 @@ def marginal_values(frame: pd.DataFrame, x: str, y: str, value: str = "score") -
     next value along an axis this returns the forward difference per unit (``d<value>_d<x>``)
     and the elasticity ``(dR / R) / (dx / x)``: the percent change of the value per percent
     more of the resource, which compares resources of different units (e.g. cache size and
-    flight minutes). ``better`` names the resource whose elasticity is larger there.
+    flight minutes). ``better`` names the resource whose elasticity is larger there, and
+    ``ratio`` is the elasticity to ``x`` over that to ``y`` (where the latter is positive).
     """
     grid = frame.pivot_table(index=y, columns=x, values=value, aggfunc="mean")
     grid = grid.sort_index().sort_index(axis=1)
@@ -87,5 +88,6 @@ def marginal_values(frame: pd.DataFrame, x: str, y: str, value: str = "score") -
                 row[f"elasticity_{axis}"] = elasticity
             ex, ey = row[f"elasticity_{x}"], row[f"elasticity_{y}"]
             row["better"] = None if np.isnan(ex) or np.isnan(ey) else (x if ex > ey else y)
+            row["ratio"] = ex / ey if ey > 0 else np.nan
             rows.append(row)
     return pd.DataFrame(rows)
