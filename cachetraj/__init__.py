@@ -4,6 +4,14 @@ Data (:class:`Instance`) -> Pyomo model (:func:`build_utd_model`) or heuristic -
 :class:`Result` -> :func:`check` and reports.
 """
 
+from cachetraj.caching import (
+    Catalogue,
+    build_caching_model,
+    check_cache,
+    load_catalogue,
+    solve_caching,
+    zipf_catalogue,
+)
 from cachetraj.check import Checked, check, check_result
 from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistance
 from cachetraj.errors import InputError, TourError
@@ -17,6 +25,7 @@ from cachetraj.result import Result
 __all__ = [
     "BUDGET_TOL",
     "METHODS",
+    "Catalogue",
     "Checked",
     "EuclideanTime",
     "InputError",
@@ -28,15 +37,20 @@ __all__ = [
     "TourError",
     "TsplibDistance",
     "add_subtour_cut",
+    "build_caching_model",
     "build_utd_model",
     "check",
+    "check_cache",
     "check_result",
+    "load_catalogue",
     "load_scenario",
     "paper_instance",
     "read_instance",
     "read_kul",
     "read_oplib",
     "solve",
+    "solve_caching",
+    "zipf_catalogue",
 ]
 
 __version__ = "0.1.0"

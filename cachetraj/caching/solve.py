@@ -24,8 +24,6 @@ import time
 from collections.abc import Sequence
 
 import pyomo.environ as pyo
-from pyomo.contrib.appsi.base import TerminationCondition
-from pyomo.contrib.appsi.solvers import Highs
 
 from cachetraj.caching.catalogue import Catalogue
 from cachetraj.caching.heuristics import (
@@ -39,8 +37,6 @@ from cachetraj.caching.model import build_caching_model, check_alignment
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import add_subtour_cut, reachable, tour_from_values
 from cachetraj.result import Result
-from cachetraj.solve.branch_and_cut import solve_model
-from cachetraj.solve.highs_loop import HIGHS_OPTIONS
 from cachetraj.solve.separation import integer_subtours
 
 #: Relative reward-to-bound distance accepted as a proof of optimality.
@@ -178,6 +174,8 @@ def _branch_and_cut(
     warm_start: bool,
     log: bool,
 ) -> tuple[str, float, dict]:
+    from cachetraj.solve.branch_and_cut import solve_model
+
     remaining = None if deadline is None else max(0.0, deadline - time.perf_counter())
     outcome = solve_model(
         model,
@@ -205,6 +203,8 @@ def _highs_loop(
     warm_start: bool,
     log: bool,
 ) -> tuple[str, float, dict]:
+    from pyomo.contrib.appsi.base import TerminationCondition
+
     s, e = model.start, model.end
     stats = {"rounds": 0, "cuts": 0, "highs_s": 0.0}
     bound = _trivial_bound(model)
@@ -279,6 +279,10 @@ class _Incumbent:
 
 
 def _persistent_highs(model: pyo.ConcreteModel, *, seed: int, log: bool, warm_start: bool):
+    from pyomo.contrib.appsi.solvers import Highs
+
+    from cachetraj.solve.highs_loop import HIGHS_OPTIONS
+
     solver = Highs()
     solver.config.load_solution = False
     solver.config.stream_solver = log
@@ -327,7 +331,8 @@ def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
     return model.budget_nogoods.add(sum(model.x[a] for a in arcs) <= len(arcs) - 1)
 
 
-#: exact engines: name -> function(model, incumbent, *, deadline, seed, warm_start, log)
+#: exact engines: name -> function(model, incumbent, *, deadline, seed, warm_start, log).
+#: Each imports its solver on first use (SCIP, scipy and appsi take seconds to load).
 ENGINES = {"scip": _branch_and_cut, "highs-loop": _highs_loop}
 
 CACHING_METHODS = {
