@@ -181,6 +181,6 @@ def tour_from_values(model: pyo.ConcreteModel, arc_values: dict) -> list[int]:
         tour.append(nxt)
         if nxt == model.end or len(tour) > len(succ) + 1:
             break
-    if model.start == model.end and tour[-1] != model.end:
+    if model.start == model.end and len(tour) == 1:
         tour.append(model.end)  # empty closed tour
     return tour
