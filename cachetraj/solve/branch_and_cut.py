@@ -60,95 +60,113 @@ class SubtourHandler(Conshdlr):
         self.start, self.end = model.start, model.end
         self.fractional = fractional
         self.tolerance = tolerance
-        # Fixed x / y are constants of the cuts; only the free ones are read from SCIP.
-        self.arc_vars, self.fixed_arcs = {}, {}
-        for arc in model.A:
+        arcs = list(model.A)
+        self.arc_index = {arc: a for a, arc in enumerate(arcs)}
+        self.tails = np.array([i for i, _ in arcs], dtype=np.int64)
+        self.heads = np.array([j for _, j in arcs], dtype=np.int64)
+        # Fixed x / y are constants (of the cuts too); only the free ones are read from SCIP.
+        self.arc_base = np.zeros(len(arcs))
+        self.arc_free, self.arc_vars = [], []
+        for a, arc in enumerate(arcs):
             var = translation.scip_var(model.x[arc])
             if var is None:
-                self.fixed_arcs[arc] = float(pyo.value(model.x[arc]))
+                self.arc_base[a] = float(pyo.value(model.x[arc]))
             else:
-                self.arc_vars[arc] = var
-        self.visit_vars, self.fixed_visits = {}, {}
+                self.arc_free.append(a)
+                self.arc_vars.append(var)
+        self.visit_base = np.zeros(max(model.y) + 1)
+        self.visit_free, self.visit_vars = [], []
         for k in model.y:
-            if k in (model.start, model.end):
-                continue
             var = translation.scip_var(model.y[k])
             if var is None:
-                self.fixed_visits[k] = float(pyo.value(model.y[k]))
+                self.visit_base[k] = float(pyo.value(model.y[k]))
             else:
-                self.visit_vars[k] = var
+                self.visit_free.append(k)
+                self.visit_vars.append(var)
+        self.free_slot = np.full(len(arcs), -1)
+        self.free_slot[self.arc_free] = np.arange(len(self.arc_free))
+        self.visit_slot = {k: slot for slot, k in enumerate(self.visit_free)}
         self.out_arcs = {i: list(model.arcs_out[i]) for i in model.arcs_out}
         self.stats = {"cuts_integer": 0, "cuts_fractional": 0, "separation_calls": 0}
-        self._transformed: dict[Any, Any] = {}
+        self._transformed: tuple[list, list] | None = None
 
     # -- values and cuts -----------------------------------------------------------------
-    def _values(self, solution) -> tuple[dict, dict]:
-        get = self.model.getSolVal
-        arcs = {arc: get(solution, var) for arc, var in self.arc_vars.items()}
-        arcs.update(self.fixed_arcs)
-        visits = {k: get(solution, var) for k, var in self.visit_vars.items()}
-        visits.update(self.fixed_visits)
-        return arcs, visits
+    def _transformed_vars(self) -> tuple[list, list]:
+        if self._transformed is None:
+            get = self.model.getTransformedVar
+            self._transformed = (
+                [get(var) for var in self.arc_vars],
+                [get(var) for var in self.visit_vars],
+            )
+        return self._transformed
 
-    def _tvar(self, var):
-        transformed = self._transformed.get(var.name)
-        if transformed is None:
-            transformed = self.model.getTransformedVar(var)
-            self._transformed[var.name] = transformed
-        return transformed
+    def _values(self, solution=None, *, lp: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Arc and visit values of a solution (``None``: the current LP or pseudo one)."""
+        x, y = self.arc_base.copy(), self.visit_base.copy()
+        arc_vars, visit_vars = self._transformed_vars()
+        if lp:  # the fast path, read straight from the LP columns
+            x[self.arc_free] = [var.getLPSol() for var in arc_vars]
+            y[self.visit_free] = [var.getLPSol() for var in visit_vars]
+        else:
+            get = self.model.getSolVal
+            x[self.arc_free] = [get(solution, var) for var in arc_vars]
+            y[self.visit_free] = [get(solution, var) for var in visit_vars]
+        return x, y
+
+    def _subtours(self, x: np.ndarray) -> list[set[int]]:
+        used = x > 0.5
+        arcs = zip(self.tails[used].tolist(), self.heads[used].tolist(), strict=True)
+        return integer_subtours(dict.fromkeys(arcs, 1.0), self.start, self.end)
 
     def _add_cut(self, members: set[int], k: int, *, force: bool) -> None:
         """Add ``x(delta+(S)) >= y[k]`` as a global cut (in the LP and the cut pool)."""
+        arc_vars, _ = self._transformed_vars()
         lhs, terms = 0.0, []
         for i in members:
             for j in self.out_arcs[i]:
                 if j in members:
                     continue
-                var = self.arc_vars.get((i, j))
-                if var is None:
-                    lhs -= self.fixed_arcs[(i, j)]
+                a = self.arc_index[(i, j)]
+                slot = self.free_slot[a]
+                if slot < 0:
+                    lhs -= self.arc_base[a]
                 else:
-                    terms.append((var, 1.0))
-        if k in self.visit_vars:
-            terms.append((self.visit_vars[k], -1.0))
+                    terms.append((arc_vars[slot], 1.0))
+        if k in self.visit_slot:
+            terms.append((self._transformed_vars()[1][self.visit_slot[k]], -1.0))
         else:
-            lhs += self.fixed_visits[k]
+            lhs += self.visit_base[k]
         row = self.model.createEmptyRowUnspec(
             name="subtour", lhs=lhs, rhs=None, local=False, removable=True
         )
         self.model.cacheRowExtensions(row)
         for var, coef in terms:
-            self.model.addVarToRow(row, self._tvar(var), coef)
+            self.model.addVarToRow(row, var, coef)
         self.model.flushRowExtensions(row)
         self.model.addCut(row, forcecut=force)
         self.model.addPoolCut(row)
         self.model.releaseRow(row)
 
-    def _integer_cuts(self, solution) -> int:
-        arcs, _ = self._values(solution)
-        subtours = integer_subtours(arcs, self.start, self.end)
-        for members in subtours:
-            self._add_cut(members, next(iter(members)), force=True)
-        self.stats["cuts_integer"] += len(subtours)
-        return len(subtours)
-
     # -- SCIP callbacks ------------------------------------------------------------------
     def conscheck(
         self, constraints, solution, checkintegrality, checklprows, printreason, completely
     ):
-        arcs, _ = self._values(solution)
-        if integer_subtours(arcs, self.start, self.end):
+        x, _ = self._values(solution)
+        if self._subtours(x):
             return {"result": SCIP_RESULT.INFEASIBLE}
         return {"result": SCIP_RESULT.FEASIBLE}
 
     def consenfolp(self, constraints, nusefulconss, solinfeasible):
-        if self._integer_cuts(None):
-            return {"result": SCIP_RESULT.SEPARATED}
-        return {"result": SCIP_RESULT.FEASIBLE}
+        x, _ = self._values(lp=True)
+        subtours = self._subtours(x)
+        for members in subtours:
+            self._add_cut(members, next(iter(members)), force=True)
+        self.stats["cuts_integer"] += len(subtours)
+        return {"result": SCIP_RESULT.SEPARATED if subtours else SCIP_RESULT.FEASIBLE}
 
     def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
-        arcs, _ = self._values(None)
-        if integer_subtours(arcs, self.start, self.end):
+        x, _ = self._values()
+        if self._subtours(x):
             return {"result": SCIP_RESULT.INFEASIBLE}
         return {"result": SCIP_RESULT.FEASIBLE}
 
@@ -156,8 +174,10 @@ class SubtourHandler(Conshdlr):
         if not self.fractional:
             return {"result": SCIP_RESULT.DIDNOTRUN}
         self.stats["separation_calls"] += 1
-        arcs, visits = self._values(None)
-        found = fractional_subtours(arcs, visits, self.start, self.end, tolerance=self.tolerance)
+        x, y = self._values(lp=True)
+        found = fractional_subtours(
+            self.tails, self.heads, x, y, self.start, self.end, tolerance=self.tolerance
+        )
         for members, k in found:
             self._add_cut(members, k, force=False)
         self.stats["cuts_fractional"] += len(found)
@@ -165,10 +185,11 @@ class SubtourHandler(Conshdlr):
 
     def conslock(self, constraint, locktype, nlockspos, nlocksneg):
         # A cut x(delta+(S)) >= y[k]: lowering an x or raising a y can violate it.
-        for var in self.arc_vars.values():
-            self.model.addVarLocksType(self._tvar(var), locktype, nlockspos, nlocksneg)
-        for var in self.visit_vars.values():
-            self.model.addVarLocksType(self._tvar(var), locktype, nlocksneg, nlockspos)
+        arc_vars, visit_vars = self._transformed_vars()
+        for var in arc_vars:
+            self.model.addVarLocksType(var, locktype, nlockspos, nlocksneg)
+        for var in visit_vars:
+            self.model.addVarLocksType(var, locktype, nlocksneg, nlockspos)
 
 
 def add_two_cycle_cuts(model: pyo.ConcreteModel, translation: Translation) -> int:
@@ -261,7 +282,7 @@ def solve_model(
         sepafreq=1,
         needscons=False,
     )
-    for var in handler.visit_vars.values():
+    for var in handler.visit_vars:
         scip.chgVarBranchPriority(var, 10)
     _set_parameters(scip, translation, time_limit, seed)
     if start_tour is not None:
@@ -319,6 +340,11 @@ def _set_parameters(scip, translation: Translation, time_limit: float | None, se
     feastol = min(1e-6, max(1e-10, 0.1 * BUDGET_TOL / max(1.0, translation.largest_side)))
     scip.setRealParam("numerics/feastol", feastol)
     scip.setIntParam("randomization/randomseedshift", seed)
+    # Measured on the paper's instances: Gomory and aggregation cuts cost most of the root
+    # time and are almost never applied next to the subtour cuts; restarts drop the cuts.
+    scip.setIntParam("separating/gomory/freq", -1)
+    scip.setIntParam("separating/aggregation/freq", -1)
+    scip.setIntParam("presolving/maxrestarts", 0)
     if time_limit is not None:
         scip.setRealParam("limits/time", max(0.0, time_limit))
 
