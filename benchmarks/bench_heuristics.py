@@ -1,0 +1,271 @@
+"""Heuristics side by side on the paper's instances: gap to the optimum and run time.
+
+Methods, in one process on the same instances: the paper's greedy (``greedy``: reward / new
+total time; ``greedy-added``: reward / added time), ``greedy-2opt``, the iterated local
+search ``heuristic`` and, if installed, PyVRP 0.14 set up as an orienteering solver
+(``/work/shared/PEERS.md``); the last two get the same time. Gaps are measured against
+the optimum of the exact solver (SCIP branch-and-cut if available, else the HiGHS loop),
+cached in a CSV so reruns are cheap. Instances whose optimum is not proven are measured
+against the best score known (the exact solver's tour or any heuristic's) and counted apart.
+
+``--large`` instead runs 1 000 and 10 000 locations: time, peak memory (tracemalloc, in a
+separate run) and score of the candidate-list ``heuristic`` against ``greedy-added`` (which
+needs the dense matrix, so it only runs up to ``--greedy-cap`` locations).
+
+Usage::
+
+    python benchmarks/bench_heuristics.py --seeds 5 --time 0.5
+    python benchmarks/bench_heuristics.py --large --time 10
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from cachetraj import Instance, check, check_result
+from cachetraj.generate import paper_instance
+from cachetraj.methods import solve
+
+RESULTS = Path(__file__).resolve().parent / "results"
+#: PyVRP works in integers: travel time and score scales (see PEERS.md).
+TIME_SCALE = 1e4
+PRIZE_SCALE = 1e6
+
+
+def pyvrp_solve(instance: Instance, time_limit: float, seed: int):
+    """PyVRP 0.14 as an orienteering solver; ``None`` if PyVRP is not installed.
+
+    Every location optional with prize = score x 1e6; one vehicle with ``max_distance`` =
+    budget; integer distances = times x 1e4 rounded up (a tour PyVRP finds feasible is
+    feasible in real times) at unit cost, small against the prizes. Returns
+    ``(score, seconds)`` after re-checking the tour in real times.
+    """
+    try:
+        from pyvrp import Model
+        from pyvrp.stop import MaxRuntime
+    except ImportError:
+        return None
+    began = time.perf_counter()
+    times = instance.times
+    model = Model()
+    locations = [model.add_location(x=0, y=0) for _ in range(instance.n)]
+    depot = model.add_depot(locations[instance.start])
+    end = depot if instance.closed else model.add_depot(locations[instance.end])
+    customers = [int(k) for k in instance.customers]
+    for k in customers:
+        prize = int(round(instance.scores[k] * PRIZE_SCALE))
+        model.add_client(locations[k], prize=prize, required=False)
+    model.add_vehicle_type(
+        1,
+        start_depot=depot,
+        end_depot=end,
+        max_distance=int(math.floor(instance.budget * TIME_SCALE)),
+        unit_distance_cost=1,
+    )
+    scaled = np.ceil(times * TIME_SCALE).astype(np.int64)
+    for i in range(instance.n):
+        for j in range(instance.n):
+            if i != j:
+                model.add_edge(locations[i], locations[j], distance=int(scaled[i, j]))
+    remaining = max(0.01, time_limit - (time.perf_counter() - began))
+    result = model.solve(stop=MaxRuntime(remaining), seed=seed, display=False)
+    routes = result.best.routes()
+    visits = [customers[a.idx] for a in routes[0] if a.is_client()] if routes else []
+    tour = [instance.start, *visits, instance.end]
+    checked = check(instance, instance.ids_of(tour))
+    return checked.score, time.perf_counter() - began
+
+
+def exact_engine() -> str:
+    """The fastest exact engine present."""
+    from cachetraj.solve.exact import ENGINES
+
+    return "scip" if "scip" in ENGINES else "highs-loop"
+
+
+def load_optima(path: Path) -> dict[tuple[int, int, float], dict]:
+    if not path.exists():
+        return {}
+    with open(path, newline="") as handle:
+        return {
+            (int(row["n"]), int(row["seed"]), float(row["budget"])): row
+            for row in csv.DictReader(handle)
+        }
+
+
+def optimum(instance: Instance, key, cache: dict, path: Path, time_limit: float) -> dict:
+    """The exact solver's result for one instance, from the cache or solved and appended."""
+    if key in cache:
+        return cache[key]
+    engine = exact_engine()
+    result = solve(instance, "exact", engine=engine, time_limit=time_limit)
+    check_result(instance, result)
+    row = {
+        "n": key[0],
+        "seed": key[1],
+        "budget": key[2],
+        "status": result.status,
+        "score": result.score,
+        "bound": result.bound,
+        "engine": engine,
+        "seconds": round(result.runtime_s, 2),
+    }
+    new = not path.exists()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(row))
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+    cache[key] = row
+    return row
+
+
+def run_paper(args) -> None:
+    cache_path = args.results / "optima_paper.csv"
+    cache = load_optima(cache_path)
+    rows = []
+    grid = [(n, s, b) for n in args.sizes for s in range(args.seeds) for b in args.budgets]
+    for n, seed, budget in tqdm(grid, desc="instances"):
+        instance = paper_instance(n, budget, seed=seed)
+        _ = instance.times  # built once, outside every method's clock
+        best = optimum(instance, (n, seed, float(budget)), cache, cache_path, args.exact_time)
+        scores = {}
+        for method in ("greedy", "greedy-added", "greedy-2opt", "heuristic"):
+            result = solve(instance, method, time_limit=args.time, seed=seed)
+            scores[method] = (check_result(instance, result).score, result.runtime_s)
+        found = pyvrp_solve(instance, args.time, seed)
+        if found is not None:
+            scores["pyvrp"] = found
+        proven = best["status"] == "optimal"
+        for method, (score, _) in scores.items():
+            if proven and score > float(best["score"]) + 1e-6:
+                raise AssertionError(f"{method} beats the proven optimum on {instance.name}")
+        reference = max([float(best["score"])] + [score for score, _ in scores.values()])
+        for method, (score, seconds) in scores.items():
+            gap = 0.0 if reference <= 0 else max(0.0, (reference - score) / reference)
+            rows.append(
+                {
+                    "n": n,
+                    "seed": seed,
+                    "budget": budget,
+                    "method": method,
+                    "score": round(score, 6),
+                    "reference": round(reference, 6),
+                    "proven": proven,
+                    "gap_pct": round(100 * gap, 4),
+                    "seconds": round(seconds, 4),
+                }
+            )
+    write_csv(rows, args.results / "heuristics_paper.csv")
+    print_summary(rows, args)
+
+
+def print_summary(rows: list[dict], args) -> None:
+    methods = list(dict.fromkeys(row["method"] for row in rows))
+    print(
+        f"\nGap to the optimum, paper instances, seeds 0..{args.seeds - 1}, budgets "
+        f"{args.budgets}, time {args.time:g} s for heuristic/pyvrp (proven optima only)"
+    )
+    print(f"{'n':>4} {'method':<13} {'mean gap %':>10} {'worst %':>8} {'mean s':>8} {'count':>6}")
+    for n in args.sizes:
+        for method in methods:
+            chosen = [r for r in rows if r["n"] == n and r["method"] == method and r["proven"]]
+            if not chosen:
+                continue
+            gaps = [r["gap_pct"] for r in chosen]
+            seconds = [r["seconds"] for r in chosen]
+            print(
+                f"{n:>4} {method:<13} {np.mean(gaps):>10.3f} {np.max(gaps):>8.3f} "
+                f"{np.mean(seconds):>8.4f} {len(chosen):>6}"
+            )
+        unproven = {(r["seed"], r["budget"]) for r in rows if r["n"] == n and not r["proven"]}
+        if unproven:
+            print(f"     ({len(unproven)} instances without a proven optimum left out)")
+
+
+def run_large(args) -> None:
+    rows = []
+    for n in args.large_sizes:
+        for budget in args.large_budgets:
+            instance = paper_instance(n, budget, seed=0)
+            result = solve(instance, "heuristic", time_limit=args.time, large=True)
+            score = check_result(instance, result).score
+            dense = instance.metric._matrix is not None
+            # memory in a second run: tracemalloc slows Python allocations down
+            tracemalloc.start()
+            solve(paper_instance(n, budget, seed=0), "heuristic", time_limit=args.time, large=True)
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            row = {
+                "n": n,
+                "budget": budget,
+                "heuristic_score": round(score, 3),
+                "visited": result.visited,
+                "seconds": round(result.runtime_s, 2),
+                "peak_mb": round(peak / 1e6, 1),
+                "dense_matrix_mb": round(8 * n * n / 1e6, 1),
+                "matrix_built": dense,
+                "pool": result.stats.get("pool"),
+                "greedy_added_score": None,
+                "greedy_added_seconds": None,
+            }
+            if n <= args.greedy_cap:
+                greedy = solve(instance, "greedy-added")
+                row["greedy_added_score"] = round(check_result(instance, greedy).score, 3)
+                row["greedy_added_seconds"] = round(greedy.runtime_s, 2)
+            rows.append(row)
+            print(row, flush=True)
+    write_csv(rows, args.results / "heuristics_large.csv")
+    print(f"\nLarge instances, heuristic with time limit {args.time:g} s")
+    header = ("n", "D_max", "score", "greedy-add", "s", "peak MB", "n^2 MB")
+    print("{:>6} {:>5} {:>9} {:>10} {:>6} {:>8} {:>7}".format(*header))
+    for row in rows:
+        greedy = "-" if row["greedy_added_score"] is None else f"{row['greedy_added_score']:.1f}"
+        print(
+            f"{row['n']:>6} {row['budget']:>5} {row['heuristic_score']:>9.1f} {greedy:>10} "
+            f"{row['seconds']:>6.2f} {row['peak_mb']:>8.1f} {row['dense_matrix_mb']:>7.0f}"
+        )
+    print(f"(greedy-added needs the dense matrix: run only up to {args.greedy_cap} locations)")
+
+
+def write_csv(rows: list[dict], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"wrote {path}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[50, 80])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--budgets", type=float, nargs="+", default=[2, 4, 6, 8, 10, 12, 14, 16])
+    parser.add_argument("--time", type=float, default=None, help="seconds per heuristic run")
+    parser.add_argument("--exact-time", type=float, default=120.0)
+    parser.add_argument("--large", action="store_true")
+    parser.add_argument("--large-sizes", type=int, nargs="+", default=[1000, 10000])
+    parser.add_argument("--large-budgets", type=float, nargs="+", default=[4, 8, 16])
+    parser.add_argument("--greedy-cap", type=int, default=2000)
+    parser.add_argument("--results", type=Path, default=RESULTS, help="folder for the CSVs")
+    args = parser.parse_args()
+    if args.large:
+        args.time = 10.0 if args.time is None else args.time
+        run_large(args)
+    else:
+        args.time = 0.5 if args.time is None else args.time
+        run_paper(args)
+
+
+if __name__ == "__main__":
+    main()
