@@ -31,7 +31,7 @@ from cachetraj.solve.fractional import fractional_subtours
 from cachetraj.solve.separation import integer_subtours
 from cachetraj.solve.translate import Translation, translate
 
-METHOD = "exact"
+METHOD = "exact/scip"
 
 
 class SubtourHandler(Conshdlr):
@@ -459,7 +459,10 @@ def heuristic_tour(
     """
     from cachetraj.methods import METHODS, solve
 
-    budget = 1.0 if time_limit is None else min(1.0, 0.05 * time_limit)
+    # About 10 ms per location, at most a second and 5 % of the time limit.
+    budget = min(1.0, 0.01 * instance.n)
+    if time_limit is not None:
+        budget = min(budget, 0.05 * time_limit)
     for method in ("heuristic", "greedy"):
         if method not in METHODS:
             continue

@@ -9,7 +9,10 @@ from cachetraj.instance import Instance
 from cachetraj.result import Result
 
 #: engine name -> "module:function"; each engine has the signature of a method.
-ENGINES: dict[str, str] = {"highs-loop": "cachetraj.solve.highs_loop:solve_highs_loop"}
+ENGINES: dict[str, str] = {
+    "highs-loop": "cachetraj.solve.highs_loop:solve_highs_loop",
+    "scip": "cachetraj.solve.branch_and_cut:solve_scip",
+}
 
 
 def solve_exact(
