@@ -62,6 +62,8 @@ def plot_tour(
     result: Result,
     ax: Axes | None = None,
     catalogue: Any = None,
+    *,
+    labels: bool | None = None,
 ) -> Axes:
     """Map of a tour: locations sized by score, the tour's hops, start/end, the cache.
 
@@ -76,13 +78,15 @@ def plot_tour(
     catalogue
         The caching catalogue, if any: with it the cache box shows file sizes and the
         capacity used.
+    labels
+        Write the location ids beside the points; default: for up to 30 locations.
 
     Returns
     -------
     matplotlib.axes.Axes
         The axes drawn on (``ax.figure.savefig(path)`` writes it).
     """
-    ax = _new_axes(ax, (6.4, 6.0))
+    ax = _new_axes(ax, (6.4 if result.cache is None else 8.4, 6.0))
     coords = layout_coordinates(instance)
     scores = np.asarray(instance.scores, dtype=float)
     top = scores.max() if scores.size and scores.max() > 0 else 1.0
@@ -114,6 +118,17 @@ def plot_tour(
             xytext=coords[a],
             arrowprops={"arrowstyle": "->", "color": "tab:blue", "lw": 1.1, "shrinkA": 3},
         )
+    if labels if labels is not None else instance.n <= 30:
+        for k, location in enumerate(instance.ids):
+            ax.annotate(
+                str(location),
+                coords[k],
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=7,
+                color="0.25",
+                clip_on=True,  # keeps labels near the border out of the layout's bounds
+            )
     start, end = coords[instance.start], coords[instance.end]
     ax.scatter(*start, marker="s", s=90, color="tab:red", zorder=5, label="start")
     if not instance.closed:
@@ -123,9 +138,10 @@ def plot_tour(
         title += f" / {instance.budget:.4g}"
     ax.set_title(f"{instance.name + ' - ' if instance.name else ''}{title} ({result.status})")
     if result.cache is not None:
+        # beside the map, not on it: the box would hide locations
         ax.text(
-            0.02,
-            0.98,
+            1.02,
+            1.0,
             _cache_text(result.cache, catalogue),
             transform=ax.transAxes,
             va="top",
@@ -134,6 +150,7 @@ def plot_tour(
             family="monospace",
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85},
         )
+    ax.margins(0.08)
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="lower right", fontsize=8, markerscale=0.6)
     return ax
