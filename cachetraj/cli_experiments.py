@@ -12,6 +12,9 @@ from pathlib import Path
 
 from cachetraj.errors import InputError
 
+#: Default engine of ``reproduce``: the branch-and-cut proves the paper's instances fastest.
+FASTEST_ENGINE = "scip"
+
 
 def add_sweep_command(subparsers: argparse._SubParsersAction) -> None:
     """Register ``cachetraj sweep``."""
@@ -51,7 +54,9 @@ def add_reproduce_command(subparsers: argparse._SubParsersAction) -> None:
         default=7200.0,
         help="seconds per exact solve (default 7200, the paper's cap)",
     )
-    reproduce.add_argument("--engine", help="exact engine (default: the exact method's)")
+    reproduce.add_argument(
+        "--engine", help="exact engine (default: scip, the branch-and-cut, where installed)"
+    )
     reproduce.add_argument(
         "--greedy",
         choices=("greedy", "greedy-added"),
@@ -131,15 +136,14 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
         raise InputError(f"must be at least 1, got {n}", field="--n")
     if args.time_limit <= 0:
         raise InputError(f"must be positive, got {args.time_limit:g}", field="--time-limit")
-    if args.engine is not None:
-        _check_engine(args.engine)
+    engine = _engine(args.engine)
     sweep = paper.paper_sweep(
         args.what,
         n=n,
         topologies=topologies,
         budgets=args.budgets,
         time_limit=args.time_limit,
-        engine=args.engine,
+        engine=engine,
         greedy=args.greedy,
     )
     runs_path = args.out / f"{args.what}-runs.csv"
@@ -167,11 +171,15 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_engine(engine: str) -> None:
+def _engine(engine: str | None) -> str | None:
+    """The exact engine to use: the one asked for, else the fastest registered one."""
     from cachetraj.solve.exact import ENGINES
 
+    if engine is None:
+        return FASTEST_ENGINE if FASTEST_ENGINE in ENGINES else None
     if engine not in ENGINES:
         raise InputError(
             f"unknown engine {engine!r}; choose one of {', '.join(sorted(ENGINES))}",
             field="--engine",
         )
+    return engine
