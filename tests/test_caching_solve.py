@@ -78,7 +78,7 @@ def checked(instance: Instance, catalogue: Catalogue, result) -> float:
 def test_exact_equals_brute_force(seed, optional, files, closed, integral):
     instance, catalogue = random_problem(seed, optional, files, closed=closed, integral=integral)
     expected = brute_force_optimum(instance, catalogue)
-    result = solve_caching(instance, catalogue, method="exact")
+    result = solve_caching(instance, catalogue, method="exact", start_tour_method="greedy")
     if expected is None:
         assert result.status == "infeasible"
         return
@@ -98,7 +98,7 @@ def test_exact_equals_brute_force(seed, optional, files, closed, integral):
 @given(seed=st.integers(0, 2**32 - 1), optional=st.integers(0, 5), files=st.integers(1, 3))
 def test_highs_loop_engine_equals_brute_force(seed, optional, files):
     instance, catalogue = random_problem(seed, optional, files)
-    result = solve_caching(instance, catalogue, engine="highs-loop")
+    result = solve_caching(instance, catalogue, engine="highs-loop", start_tour_method="greedy")
     assert result.status == "optimal"
     expected = brute_force_optimum(instance, catalogue)
     assert checked(instance, catalogue, result) == pytest.approx(expected, abs=1e-6)

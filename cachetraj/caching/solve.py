@@ -14,8 +14,8 @@ project's subtour-cut engines, unchanged:
 
 Both give every tour they meet to the incumbent, which carries the best cache for it (an
 exact knapsack), and report the least proven upper bound; on the time limit the best pair,
-the bound and the gap are returned, as for UTD. The alternating heuristic (greedy tours)
-provides the first incumbent and the solver's start.
+the bound and the gap are returned, as for UTD. The alternating heuristic provides the first
+incumbent and the solver's start.
 """
 
 from __future__ import annotations
@@ -94,6 +94,7 @@ def solve_exact(
     seed: int = 0,
     engine: str = "scip",
     warm_start: bool = True,
+    start_tour_method: str | None = None,
     log: bool = False,
 ) -> Result:
     """Optimal tour and cache of the joint model (see the module docstring).
@@ -110,7 +111,10 @@ def solve_exact(
         ``scip`` (branch-and-cut, :func:`cachetraj.solve.branch_and_cut.solve_model`) or
         ``highs-loop`` (the paper's solve-and-cut loop on HiGHS).
     warm_start
-        Start from the alternating heuristic's pair (greedy tours).
+        Start from the alternating heuristic's pair (0.1 s per tour search, at most a tenth
+        of ``time_limit`` in all).
+    start_tour_method
+        UTD method of that heuristic's tours (default: its own default, the best heuristic).
     log
         Print the solver's log (and, for ``highs-loop``, a line per round).
 
@@ -133,7 +137,14 @@ def solve_exact(
     incumbent = _Incumbent(instance, catalogue)
     if warm_start:
         share = None if time_limit is None else 0.1 * time_limit
-        start = alternating(instance, catalogue, time_limit=share, seed=seed, tour_method="greedy")
+        start = alternating(
+            instance,
+            catalogue,
+            time_limit=share,
+            seed=seed,
+            tour_method=start_tour_method,
+            tour_time_limit=0.1,
+        )
         incumbent.offer([instance.index(location) for location in start.tour])
     model = build_caching_model(instance, catalogue)
     stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
