@@ -325,3 +325,19 @@ def test_method_gain_and_marginal_values():
     assert first["better"] == "budget"
     edge = marginal[(marginal["capacity"] == 4.0) & (marginal["budget"] == 2.0)].iloc[0]
     assert np.isnan(edge["elasticity_capacity"]) and pd.isna(edge["better"])
+
+
+def test_parquet_output(tmp_path):
+    path = _write(tmp_path, GENERATED)
+    out = tmp_path / "results.parquet"
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        with pytest.raises(InputError, match="pyarrow"):
+            run_sweep(load_sweep(path), out, workers=1, progress=False)
+        assert not out.exists() and not out.with_suffix(".csv").exists()
+        return
+    frame = run_sweep(load_sweep(path), out, workers=1, progress=False)
+    stored = pd.read_parquet(out)
+    assert list(stored["key"]) == list(frame["key"])
+    assert out.with_suffix(".csv").is_file()
