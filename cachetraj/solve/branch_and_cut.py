@@ -330,7 +330,9 @@ def solve_model(
     }
 
 
-def _plain_bound(value: float, translation: Translation) -> float:
+def _plain_bound(value: float, translation: Translation) -> float | None:
+    if abs(value) >= 1e19:  # SCIP's infinity: no bound recorded (e.g. solved in presolve)
+        return None
     return float(value) + translation.objective_constant
 
 
@@ -433,7 +435,12 @@ def solve_scip(
     if tour is None:  # no solution in time: the tour (start, end) is the fallback
         tour = [instance.start, instance.end]
     result = Result.from_indices(instance, tour, method=METHOD, status=outcome["status"])
-    bound = result.score if outcome["status"] == "optimal" else max(result.score, outcome["bound"])
+    if outcome["status"] == "optimal":
+        bound = result.score
+    elif outcome["bound"] is None:  # every reachable score: the bound that needs no search
+        bound = instance.fixed_score + float(instance.scores[_optional_reachable(instance)].sum())
+    else:
+        bound = max(result.score, outcome["bound"])
     return _finish(result, bound, began, stats)
 
 
@@ -481,12 +488,17 @@ def visit_all_tour(instance: Instance) -> list[int] | None:
     The tour is built by nearest neighbour and improved by 2-opt; a ``None`` only means this
     quick tour is too long, not that no such tour exists.
     """
-    mask = reachable(instance) & (instance.scores > 0)
-    mask[[instance.start, instance.end]] = False
-    tour = [instance.start, *np.flatnonzero(mask).tolist(), instance.end]
+    wanted = _optional_reachable(instance) & (instance.scores > 0)
+    tour = [instance.start, *np.flatnonzero(wanted).tolist(), instance.end]
     tour = _two_opt(instance.times, _nearest_neighbour(instance.times, tour))
     length = float(instance.times[tour[:-1], tour[1:]].sum())
     return tour if length <= instance.budget + BUDGET_TOL else None
+
+
+def _optional_reachable(instance: Instance) -> np.ndarray:
+    mask = reachable(instance)
+    mask[[instance.start, instance.end]] = False
+    return mask
 
 
 def _nearest_neighbour(times: np.ndarray, tour: list[int]) -> list[int]:

@@ -1,0 +1,231 @@
+"""SCIP branch-and-cut: exact on tiny instances, generic over model extensions, honest limits.
+
+The published optima (Tsiligirides, Chao, small OPLib) run for this engine through
+``tests/test_known_optima.py``, which is parametrised over every exact engine; here only
+what that file does not cover.
+"""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pyomo.environ as pyo
+import pytest
+from conftest import OP_DIR, tiny_instances
+from hypothesis import given, settings
+
+from cachetraj import Instance, check, check_result
+from cachetraj.models import build_utd_model
+from cachetraj.solve.branch_and_cut import solve_model, solve_scip, visit_all_tour
+from cachetraj.solve.exact import ENGINES, solve_exact
+from cachetraj.solve.fractional import fractional_subtours
+from cachetraj.solve.translate import translate
+
+enumerate_ = pytest.importorskip("cachetraj.solve.enumerate")
+
+#: the default engine, and SCIP searching on its own (no shortcut, no start, no 2-cycle rows)
+CONFIGS = {
+    "default": {},
+    "search": {"trivial": False, "incumbent": False, "strengthen": False},
+    "integer-cuts-only": {"trivial": False, "incumbent": False, "fractional": False},
+}
+
+
+def agrees_with_brute_force(instance: Instance, options: dict) -> None:
+    result = solve_scip(instance, **options)
+    check_result(instance, result)
+    expected = enumerate_.solve_brute_force(instance)
+    assert result.status == expected.status
+    assert result.score == pytest.approx(expected.score, abs=1e-6)
+    if result.status == "optimal":
+        assert result.bound == pytest.approx(result.score, abs=1e-6)
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+@settings(max_examples=150, deadline=None)
+@given(instance=tiny_instances(closed=True, max_n=10))
+def test_closed_tours_match_brute_force(instance, config):
+    agrees_with_brute_force(instance, CONFIGS[config])
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+@settings(max_examples=150, deadline=None)
+@given(instance=tiny_instances(closed=False, max_n=10))
+def test_paths_match_brute_force(instance, config):
+    agrees_with_brute_force(instance, CONFIGS[config])
+
+
+def test_named_fixtures(tiny_closed, tiny_path, empty_budget, all_fit):
+    for instance, optimum in ((tiny_closed, 14), (tiny_path, 12), (empty_budget, 0), (all_fit, 24)):
+        for options in CONFIGS.values():
+            result = solve_scip(instance, **options)
+            check_result(instance, result)
+            assert result.status == "optimal"
+            assert result.score == pytest.approx(optimum)
+
+
+def test_unreachable_end_is_infeasible():
+    instance = Instance.from_coordinates([(0, 0), (5, 0), (1, 0)], [0, 1, 1], budget=3, end=1)
+    assert solve_scip(instance).status == "infeasible"
+    assert solve_scip(instance, trivial=False, incumbent=False).status == "infeasible"
+
+
+def test_registered_as_exact_engine(tiny_closed):
+    assert "scip" in ENGINES
+    result = solve_exact(tiny_closed, engine="scip")
+    check_result(tiny_closed, result)
+    assert result.method == "exact/scip"
+    assert result.score == pytest.approx(14)
+
+
+def paper_like(n: int, budget: float, seed: int) -> Instance:
+    """The paper's distribution: N(0, 1) points in [-1, 1]^2 km, N(5, 2.5) scores in [0, 10]."""
+    rng = np.random.default_rng(seed)
+    points = np.clip(rng.normal(0, 1, (n, 2)), -1, 1)
+    points[0] = 0
+    scores = np.clip(rng.normal(5, 2.5, n), 0, 10)
+    scores[0] = 0
+    return Instance.from_coordinates(points, scores, budget=budget, speed_kmh=70)
+
+
+def test_time_limit_returns_checked_tour_and_bound():
+    instance = paper_like(80, 8.0, 0)
+    result = solve_scip(instance, time_limit=2.0)
+    check_result(instance, result)
+    assert result.status == "time_limit"
+    assert result.bound >= result.score
+    assert result.gap is not None and result.gap > 0
+    assert result.stats["nodes"] >= 1
+
+
+def test_stats_report_the_search():
+    instance = paper_like(30, 5.0, 3)
+    result = solve_scip(instance, trivial=False)
+    check_result(instance, result)
+    assert result.status == "optimal"
+    stats = result.stats
+    assert stats["nodes"] >= 1 and stats["separation_calls"] >= 1
+    assert stats["cuts_fractional"] + stats["cuts_integer"] >= 1
+    assert stats["root_bound"] is None or stats["root_bound"] >= result.score - 1e-6
+    assert stats["incumbent_score"] <= result.score + 1e-9
+
+
+def test_trivial_case_visits_everything():
+    instance = paper_like(40, 16.0, 1)  # a budget that fits every location
+    tour = visit_all_tour(instance)
+    assert tour is not None and sorted(tour[1:-1]) == sorted(np.flatnonzero(instance.scores > 0))
+    result = solve_scip(instance)
+    check_result(instance, result)
+    assert result.status == "optimal" and result.stats["trivial"]
+    assert result.score == pytest.approx(instance.scores.sum())
+    searched = solve_scip(instance, trivial=False)
+    assert searched.score == pytest.approx(result.score)
+
+
+def test_extended_model_is_respected(tiny_closed):
+    """A model that adds a variable, constraints and its own objective is solved as it is."""
+    model = build_utd_model(tiny_closed)
+    # forbid visiting 2 and 3 together, and pay a bonus of 6 for a visit to 4 if 1 is skipped
+    model.apart = pyo.Constraint(expr=model.y[2] + model.y[3] <= 1)
+    model.bonus = pyo.Var(domain=pyo.Binary)
+    model.bonus_needs_4 = pyo.Constraint(expr=model.bonus <= model.y[4])
+    model.bonus_needs_no_1 = pyo.Constraint(expr=model.bonus <= 1 - model.y[1])
+    model.objective.deactivate()
+    model.reward = pyo.Objective(
+        expr=sum(model.score[i] * model.y[i] for i in model.N) + 6 * model.bonus,
+        sense=pyo.maximize,
+    )
+    outcome = solve_model(model)
+    assert outcome["status"] == "optimal"
+    tour = outcome["tour"]
+    visited = set(tour)
+    assert not {2, 3} <= visited
+    # enumerate every set of locations the extension allows, on the same instance
+    best = 0.0
+    for subset in range(1 << 5):
+        chosen = {k + 1 for k in range(5) if subset >> k & 1}
+        if {2, 3} <= chosen or not fits(tiny_closed, chosen):
+            continue
+        bonus = 6 if 4 in chosen and 1 not in chosen else 0
+        best = max(best, sum(tiny_closed.scores[k] for k in chosen) + bonus)
+    assert outcome["objective"] == pytest.approx(best)
+    check(tiny_closed, tiny_closed.ids_of(tour))
+    assert pyo.value(model.bonus) == (1 if 4 in visited and 1 not in visited else 0)
+
+
+def fits(instance: Instance, chosen: set[int]) -> bool:
+    """Whether a closed tour through exactly ``chosen`` fits the budget (by brute force)."""
+    keep = [instance.start, *sorted(chosen)]
+    sub = Instance.from_matrix(
+        instance.times[np.ix_(keep, keep)], [0.0] + [1.0] * len(chosen), budget=instance.budget
+    )
+    return enumerate_.solve_brute_force(sub).score >= len(chosen) - 1e-9
+
+
+def test_translation_keeps_fixed_variables_as_constants(tiny_closed):
+    model = build_utd_model(tiny_closed)
+    translation = translate(model)
+    free = [v for v in model.component_data_objects(pyo.Var) if not v.fixed]
+    assert len(translation.variables) <= len(free)
+    assert all(not var.fixed for var in translation.variables)
+    assert translation.objective_constant == pytest.approx(tiny_closed.fixed_score)
+
+
+def test_fractional_separation_finds_the_violated_set():
+    # closed tour at 0; the LP point sends 0.5 around 0-1-0 and a full cycle 2-3-4-2
+    arcs = [(0, 1), (1, 0), (2, 3), (3, 4), (4, 2), (1, 2), (2, 1)]
+    values = np.array([0.5, 0.5, 0.9, 0.9, 0.9, 0.1, 0.1])
+    tails = np.array([i for i, _ in arcs])
+    heads = np.array([j for _, j in arcs])
+    visits = np.array([1.0, 0.6, 1.0, 0.9, 0.9])
+    found = fractional_subtours(tails, heads, values, visits, 0, 0, tolerance=1e-3)
+    sets = {frozenset(s): k for s, k in found}
+    assert frozenset({2, 3, 4}) in sets
+    assert sets[frozenset({2, 3, 4})] == 2
+    for subset, k in found:
+        inside = np.isin(tails, list(subset)) & ~np.isin(heads, list(subset))
+        assert values[inside].sum() < visits[k] - 1e-3
+
+
+def test_fractional_separation_by_min_cut_only():
+    # 0 <-> 1 carries 0.75 each way, 1 <-> 2 0.2: every component holds the depot or is cut
+    # by y, but {1, 2} is fed by 0.75 while y_1 = 0.95
+    arcs = [(0, 1), (1, 0), (1, 2), (2, 1)]
+    values = np.array([0.75, 0.75, 0.2, 0.2])
+    tails = np.array([i for i, _ in arcs])
+    heads = np.array([j for _, j in arcs])
+    visits = np.array([1.0, 0.95, 0.2])
+    assert fractional_subtours(tails, heads, values, visits, 0, 0, max_flow=False) == []
+    found = fractional_subtours(tails, heads, values, visits, 0, 0, tolerance=1e-3)
+    assert found == [({1, 2}, 1)]
+
+
+def test_no_cut_for_a_tour():
+    arcs = [(0, 1), (1, 2), (2, 0)]
+    tails = np.array([i for i, _ in arcs])
+    heads = np.array([j for _, j in arcs])
+    visits = np.array([1.0, 1.0, 1.0, 0.0])
+    assert fractional_subtours(tails, heads, np.ones(3), visits, 0, 0) == []
+
+
+KNOWN = OP_DIR / "known_values.csv"
+
+
+def known_row(instance: str) -> dict:
+    with open(KNOWN, newline="") as handle:
+        return next(row for row in csv.DictReader(handle) if row["instance"] == instance)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["oplib/instances/gen3/kroA150-gen3-50.oplib"])
+def test_oplib_beyond_known_optima_file(name):
+    io = pytest.importorskip("cachetraj.io")
+    if not KNOWN.is_file():
+        pytest.skip(f"benchmark data not found at {OP_DIR}")
+    row = known_row(name)
+    instance = io.read_instance(OP_DIR / name)
+    result = solve_scip(instance, time_limit=120)
+    check_result(instance, result)
+    assert result.status == "optimal"
+    assert result.score == pytest.approx(float(row["best_known"]))
