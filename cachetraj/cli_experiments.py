@@ -7,6 +7,7 @@ that takes the parsed arguments and returns the exit status.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -103,19 +104,14 @@ def _budgets(text: str) -> list[float]:
 
 def run_sweep_command(args: argparse.Namespace) -> int:
     """``cachetraj sweep``: validate the file, then run what is not done yet."""
-    from cachetraj.experiments.sweep import load_sweep, run_sweep
+    from cachetraj.experiments.sweep import load_sweep
 
     sweep = load_sweep(args.sweep_file)
     out = args.out or Path(f"{sweep.name}-results.csv")
     started = time.perf_counter()
-    frame = run_sweep(
-        sweep,
-        out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        force=args.force,
-        progress=not args.quiet,
-    )
+    frame = _execute(sweep, out, args)
+    if frame is None:
+        return 1
     wall = time.perf_counter() - started
     print(f"{len(frame)} runs of {len(sweep.runs)} in {out} ({wall:.1f} s)")
     print(frame["status"].value_counts().to_string())
@@ -125,7 +121,6 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 def run_reproduce_command(args: argparse.Namespace) -> int:
     """``cachetraj reproduce fig2|table1``: run the paper's sweep, write CSVs and the figure."""
     from cachetraj.experiments import paper
-    from cachetraj.experiments.sweep import run_sweep
 
     defaults = {"fig2": (100, 50), "table1": (1, 80)}[args.what]
     topologies = args.topologies if args.topologies is not None else defaults[0]
@@ -148,14 +143,9 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
     )
     runs_path = args.out / f"{args.what}-runs.csv"
     started = time.perf_counter()
-    runs = run_sweep(
-        sweep,
-        runs_path,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        force=args.force,
-        progress=not args.quiet,
-    )
+    runs = _execute(sweep, runs_path, args)
+    if runs is None:
+        return 1
     wall = time.perf_counter() - started
     written = paper.write_outputs(args.what, runs, args.out)
     if args.what == "fig2":
@@ -169,6 +159,30 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
     for path in (runs_path, *written.values()):
         print(f"wrote {path}")
     return 0
+
+
+def _execute(sweep, out: Path, args: argparse.Namespace):
+    """Run the sweep; on a failed run say so in one line and return ``None``."""
+    from cachetraj.experiments.store import read_results
+    from cachetraj.experiments.sweep import RunError, run_sweep
+
+    try:
+        return run_sweep(
+            sweep,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            force=args.force,
+            progress=not args.quiet,
+        )
+    except RunError as error:
+        kept = len(read_results(out)) if out.is_file() else 0
+        print(
+            f"cachetraj: error: {error}\n{kept} finished runs are kept in {out}; "
+            "the same command resumes the sweep",
+            file=sys.stderr,
+        )
+        return None
 
 
 def _engine(engine: str | None) -> str | None:

@@ -341,3 +341,24 @@ def test_parquet_output(tmp_path):
     stored = pd.read_parquet(out)
     assert list(stored["key"]) == list(frame["key"])
     assert out.with_suffix(".csv").is_file()
+
+
+def _failing_method(instance, *, time_limit=None, seed=0):
+    if instance.budget > 3:
+        raise RuntimeError("solver crashed")
+    from cachetraj.methods import solve
+
+    return solve(instance, "greedy")
+
+
+def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_rows(tmp_path, monkeypatch, capsys):
+    from cachetraj.methods import METHODS
+
+    monkeypatch.setitem(METHODS, "crashy", f"{__name__}:_failing_method")
+    text = "[generator]\nn = 5\n[grid]\nbudget = [1.0, 2.0, 5.0, 6.0]\nmethod = ['crashy']"
+    out = tmp_path / "r.csv"
+    assert main(["sweep", str(_write(tmp_path, text)), "--out", str(out), "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "solver crashed" in err and '"budget": 5.0' in err
+    assert "2 finished runs are kept" in err
+    assert sorted(read_results(out)["budget"]) == [1.0, 2.0]
