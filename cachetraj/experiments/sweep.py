@@ -342,11 +342,12 @@ def _exact_engines() -> tuple[str, ...] | None:
 def _base_caching(base: Mapping[str, Any]) -> dict[str, Any] | None:
     if "generator" in base:
         return base["caching"]
-    return _load_scenario(base["scenario"]).table.get("caching")
+    return _load_scenario(base["scenario"], base["digest"]).table.get("caching")
 
 
 @functools.lru_cache(maxsize=16)
-def _load_scenario(path: str):
+def _load_scenario(path: str, digest: str):
+    # the digest is part of the cache key: an edited scenario file is read again
     from cachetraj.io import load_scenario
 
     return load_scenario(path)
@@ -380,7 +381,7 @@ def build_problem(base: Mapping[str, Any], params: Mapping[str, Any]):
         demand, source = instance.scores, "sweep [caching]"
         catalogue = None
     else:
-        scenario = _load_scenario(base["scenario"])
+        scenario = _load_scenario(base["scenario"], base["digest"])
         instance, catalogue = scenario.instance, scenario.catalogue
         table = scenario.table.get("caching")
         base_dir, source = Path(base["scenario"]).parent, base["scenario"]
