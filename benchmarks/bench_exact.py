@@ -1,0 +1,143 @@
+"""Table I side by side: the paper's HiGHS loop against SCIP branch-and-cut, in one run.
+
+Instances: the paper's distribution (:func:`cachetraj.paper_instance`: depot at (0, 0),
+locations N(0, 1) restricted to [-1, 1] km, scores N(5, 2.5) restricted to [0, 10], 70 km/h),
+``--n`` locations besides the depot, D_max from ``--budgets``, several ``--seeds``; optionally
+the OPLib instance kroA150-gen3-50 (optimum 5039). Each engine gets its own time cap
+(``--loop-cap``, ``--scip-cap``); a capped loop run reports its bound and gap.
+
+Per run: engine, status, score, bound, gap, time, nodes (SCIP) or rounds (loop), cuts.
+Printed: one row per D_max with both engines' solved counts and mean times, and the ratio
+loop time / SCIP time (a lower bound where the loop hit its cap, marked ``>``). With
+``--ablation`` the SCIP engine also runs with one ingredient switched off at a time (start
+incumbent, visit-all shortcut, 2-cycle rows, fractional separation).
+
+    python benchmarks/bench_exact.py                                   # Table I, n = 80
+    python benchmarks/bench_exact.py --n 50 --seeds 0 1 2 --loop-cap 30
+    python benchmarks/bench_exact.py --no-loop --ablation --budgets 6 8 10 --oplib
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import time
+from collections import defaultdict
+from pathlib import Path
+
+from tqdm import tqdm
+
+from cachetraj import check_result, paper_instance
+from cachetraj.solve.exact import solve_exact
+
+OPLIB = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "op" / "oplib"
+KROA = OPLIB / "instances" / "gen3" / "kroA150-gen3-50.oplib"
+
+#: label -> options of the scip engine, one ingredient off at a time
+ABLATION = {
+    "scip": {},
+    "scip-no-incumbent": {"incumbent": False},
+    "scip-no-trivial": {"trivial": False},
+    "scip-no-2cycle": {"strengthen": False},
+    "scip-integer-cuts-only": {"fractional": False},
+}
+
+
+def run(problem, label: str, engine: str, options: dict, cap: float, **fields) -> dict:
+    began = time.perf_counter()
+    result = solve_exact(problem, engine=engine, time_limit=cap, **options)
+    elapsed = time.perf_counter() - began
+    check_result(problem, result)
+    stats = result.stats
+    cuts = sum(v for k, v in stats.items() if k.startswith("cuts") or k.endswith("_cuts"))
+    return {
+        **fields,
+        "engine": label,
+        "status": result.status,
+        "score": round(result.score, 6),
+        "bound": None if result.bound is None else round(result.bound, 6),
+        "gap": None if result.gap is None else round(result.gap, 6),
+        "time_s": round(elapsed, 3),
+        "nodes": stats.get("nodes"),
+        "rounds": stats.get("rounds", stats.get("separation_calls")),
+        "cuts": cuts,
+        "trivial": stats.get("trivial"),
+    }
+
+
+def summarise(rows: list[dict], labels: list[str]) -> None:
+    by_case: dict[tuple, dict[str, dict]] = defaultdict(dict)
+    for row in rows:
+        by_case[(row["instance"], row["budget"])][row["engine"]] = row
+    groups: dict[tuple, list[dict[str, dict]]] = defaultdict(list)
+    for (instance, budget), runs in by_case.items():
+        groups[(instance.rsplit("-seed", 1)[0], budget)].append(runs)
+    width = max(16, *(len(label) + 2 for label in labels))
+    header = f"{'instances':<18}{'D_max':>6}" + "".join(f"{label:>{width}}" for label in labels)
+    both = "highs-loop" in labels and "scip" in labels
+    print(header + (f"{'loop/scip':>11}" if both else ""))
+    print(f"{'':<24}" + f"{'proven  mean s':>{width}}" * len(labels))
+    for (family, budget), cases in sorted(groups.items()):
+        line = f"{family:<18}{budget:>6g}"
+        means = {}
+        for label in labels:
+            runs = [case[label] for case in cases if label in case]
+            proven = sum(r["status"] == "optimal" for r in runs)
+            means[label] = sum(r["time_s"] for r in runs) / max(1, len(runs))
+            line += f"{f'{proven}/{len(runs)} {means[label]:8.2f}':>{width}}"
+        if both:
+            capped = any(case["highs-loop"]["status"] != "optimal" for case in cases)
+            ratio = means["highs-loop"] / max(1e-9, means["scip"])
+            line += f"{('>' if capped else '') + f'{ratio:.1f}':>11}"
+        print(line)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--n", type=int, nargs="+", default=[80], help="locations besides depot")
+    parser.add_argument("--budgets", type=float, nargs="+", default=list(range(2, 17)))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--loop-cap", type=float, default=60.0, help="seconds per loop run")
+    parser.add_argument("--scip-cap", type=float, default=60.0, help="seconds per SCIP run")
+    parser.add_argument("--no-loop", action="store_true", help="skip the HiGHS loop")
+    parser.add_argument("--ablation", action="store_true", help="SCIP with parts switched off")
+    parser.add_argument("--oplib", action="store_true", help="also kroA150-gen3-50")
+    parser.add_argument(
+        "--csv", type=Path, default=Path(__file__).parent / "results" / "bench_exact.csv"
+    )
+    args = parser.parse_args()
+
+    configs = [("scip", "scip", {})]
+    if args.ablation:
+        configs = [(label, "scip", options) for label, options in ABLATION.items()]
+    if not args.no_loop:
+        configs.insert(0, ("highs-loop", "highs-loop", {}))
+    cases = [
+        (paper_instance(n, budget, seed=seed), budget)
+        for n in args.n
+        for budget in args.budgets
+        for seed in args.seeds
+    ]
+    if args.oplib:
+        from cachetraj.io import read_instance
+
+        kroa = read_instance(KROA)
+        cases.append((kroa, kroa.budget))
+    rows = []
+    work = [(case, config) for case in cases for config in configs]
+    for (instance, budget), (label, engine, options) in tqdm(work, desc="solves"):
+        cap = args.loop_cap if engine == "highs-loop" else args.scip_cap
+        rows.append(
+            run(instance, label, engine, options, cap, instance=instance.name, budget=budget)
+        )
+    args.csv.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.csv, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    summarise(rows, [label for label, _, _ in configs])
+    print(f"wrote {args.csv}")
+
+
+if __name__ == "__main__":
+    main()
