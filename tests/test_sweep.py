@@ -362,3 +362,15 @@ def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_rows(tmp_path, monk
     assert "solver crashed" in err and '"budget": 5.0' in err
     assert "2 finished runs are kept" in err
     assert sorted(read_results(out)["budget"]) == [1.0, 2.0]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_executor_submit_gives_the_row_of_one_run(tmp_path, workers):
+    from cachetraj.experiments import execute_run
+
+    spec = load_sweep(_write(tmp_path, GENERATED)).runs[0]
+    with LocalExecutor(workers) as executor:
+        row = executor.submit(execute_run, spec).result()
+    assert row["key"] == spec["key"] and row["status"] == "feasible"
+    with pytest.raises(InputError, match="workers"):
+        LocalExecutor(0)
