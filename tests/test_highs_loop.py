@@ -8,6 +8,7 @@ from conftest import tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import Instance, check_result, solve
+from cachetraj.solve import highs_loop
 from cachetraj.solve.enumerate import solve_brute_force
 from cachetraj.solve.exact import ENGINES, solve_exact
 from cachetraj.solve.highs_loop import solve_highs_loop
@@ -64,6 +65,21 @@ def test_plain_loop_needs_rounds():
     result = solve_highs_loop(two_clusters(), **CONFIGS["plain"])
     assert result.stats["rounds"] >= 2
     assert "root_rounds" not in result.stats
+
+
+def test_tours_over_budget_by_round_off_are_cut_off(tiny_closed, monkeypatch):
+    # Demanding 0.01 of slack makes the tight optimum (length = budget) look like a tour that
+    # HiGHS accepted within its tolerance but that overruns: the loop must cut it off and go
+    # on to the optimum of the budget minus 0.01.
+    optimum = solve_brute_force(tiny_closed)
+    tight = tiny_closed.with_budget(optimum.length)
+    monkeypatch.setattr(highs_loop, "BUDGET_TOL", -0.01)
+    result = solve_highs_loop(tight)
+    check_result(tight, result)
+    assert result.stats["nogoods"] >= 1
+    assert result.length <= optimum.length - 0.01
+    expected = solve_brute_force(tiny_closed.with_budget(optimum.length - 0.01))
+    assert result.score == pytest.approx(expected.score)
 
 
 def test_fixtures(tiny_closed, tiny_path, empty_budget, all_fit):

@@ -113,6 +113,11 @@ def solve_highs_loop(
         ``"one"``: a single cut per subtour (``k`` its best-scoring node).
     warm_start
         Start every HiGHS solve from the best tour found so far (the greedy's, at first).
+    root_cuts
+        Before the integer rounds, cut the fractional subtours of the LP relaxation
+        (min-cut separation, :func:`~cachetraj.solve.fractional.fractional_subtours`) until
+        none is violated. Not in the paper, exact either way and much faster; ``False``
+        with ``cuts_per_subtour="one"`` and ``warm_start=False`` is the paper's plain loop.
     log
         Print HiGHS's log and a line per round.
 
@@ -122,7 +127,10 @@ def solve_highs_loop(
         ``optimal`` when the last round's solution is a single tour; ``time_limit`` with the
         best feasible tour seen (the start's part of each round's solution, or the greedy's),
         the least upper bound proven and the gap; ``infeasible`` for a path whose
-        start-to-end trip exceeds the budget. ``stats``: rounds, cuts, highs_s, build_s.
+        start-to-end trip exceeds the budget. ``stats``: ``rounds`` (integer solves),
+        ``cuts`` (their subtour cuts), ``nogoods`` (tours cut off for overrunning the
+        budget by round-off), ``highs_s`` (time in those solves), ``build_s`` (greedy and
+        model), and with ``root_cuts`` ``root_rounds``, ``root_cuts``, ``root_s``.
     """
     began = time.perf_counter()
     deadline = None if time_limit is None else began + time_limit
@@ -177,7 +185,7 @@ def solve_highs_loop(
     arcs = list(model.A)
     arc_vars = [model.x[a] for a in arcs]
     if root_cuts:
-        _root_cuts(solver, model, deadline, stats)
+        bound = min(bound, _root_cuts(solver, model, deadline, stats))
 
     while True:
         if deadline is not None:
@@ -227,8 +235,14 @@ def solve_highs_loop(
         solver.add_constraints(new_rows)
 
 
-def _root_cuts(solver: Highs, model: pyo.ConcreteModel, deadline: float | None, stats: dict):
-    """Cut the LP relaxation's fractional subtours until none is violated (or time is up)."""
+def _root_cuts(
+    solver: Highs, model: pyo.ConcreteModel, deadline: float | None, stats: dict
+) -> float:
+    """Cut the LP relaxation's fractional subtours until none is violated (or time is up).
+
+    Returns the least LP optimum seen, an upper bound on the optimum (``inf`` if none).
+    """
+    bound = np.inf
     options = solver.highs_options
     solver.highs_options = {**options, "solve_relaxation": True}
     arcs = list(model.A)
@@ -245,6 +259,7 @@ def _root_cuts(solver: Highs, model: pyo.ConcreteModel, deadline: float | None, 
         results = solver.solve(model)
         if results.termination_condition != TerminationCondition.optimal:
             break
+        bound = min(bound, results.best_feasible_objective)
         primals = solver.get_primals(vars_to_load=variables)
         visits[optional] = [primals[model.y[i]] for i in optional]
         found = fractional_subtours(
@@ -262,6 +277,7 @@ def _root_cuts(solver: Highs, model: pyo.ConcreteModel, deadline: float | None, 
         stats["root_cuts"] += len(found)
     stats["root_s"] = time.perf_counter() - tick
     solver.highs_options = {**options, "solve_relaxation": False}  # HiGHS keeps options set
+    return bound
 
 
 def _best_node(instance: Instance, subset: set[int]) -> int:
