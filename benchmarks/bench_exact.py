@@ -10,7 +10,7 @@ Per run: engine, status, score, bound, gap, time, nodes (SCIP) or rounds (loop),
 Printed: one row per D_max with both engines' solved counts and mean times, and the ratio
 loop time / SCIP time (a lower bound where the loop hit its cap, marked ``>``). With
 ``--ablation`` the SCIP engine also runs with one ingredient switched off at a time (start
-incumbent, visit-all shortcut, 2-cycle rows, fractional separation).
+incumbent, visit-all shortcut, fractional separation) or the 2-cycle rows switched on.
 
     python benchmarks/bench_exact.py                                   # Table I, n = 80
     python benchmarks/bench_exact.py --n 50 --seeds 0 1 2 --loop-cap 30
@@ -38,7 +38,7 @@ ABLATION = {
     "scip": {},
     "scip-no-incumbent": {"incumbent": False},
     "scip-no-trivial": {"trivial": False},
-    "scip-no-2cycle": {"strengthen": False},
+    "scip-with-2cycle": {"strengthen": True},
     "scip-integer-cuts-only": {"fractional": False},
 }
 

@@ -15,7 +15,7 @@ import pytest
 from conftest import OP_DIR, tiny_instances
 from hypothesis import given, settings
 
-from cachetraj import Instance, check, check_result
+from cachetraj import Instance, check, check_result, paper_instance
 from cachetraj.models import build_utd_model
 from cachetraj.solve.branch_and_cut import solve_model, solve_scip, visit_all_tour
 from cachetraj.solve.exact import ENGINES, solve_exact
@@ -24,10 +24,10 @@ from cachetraj.solve.translate import translate
 
 enumerate_ = pytest.importorskip("cachetraj.solve.enumerate")
 
-#: the default engine, and SCIP searching on its own (no shortcut, no start, no 2-cycle rows)
+#: the default engine, and SCIP searching on its own (no shortcut, no start; 2-cycle rows)
 CONFIGS = {
     "default": {},
-    "search": {"trivial": False, "incumbent": False, "strengthen": False},
+    "search": {"trivial": False, "incumbent": False, "strengthen": True},
     "integer-cuts-only": {"trivial": False, "incumbent": False, "fractional": False},
 }
 
@@ -79,18 +79,8 @@ def test_registered_as_exact_engine(tiny_closed):
     assert result.score == pytest.approx(14)
 
 
-def paper_like(n: int, budget: float, seed: int) -> Instance:
-    """The paper's distribution: N(0, 1) points in [-1, 1]^2 km, N(5, 2.5) scores in [0, 10]."""
-    rng = np.random.default_rng(seed)
-    points = np.clip(rng.normal(0, 1, (n, 2)), -1, 1)
-    points[0] = 0
-    scores = np.clip(rng.normal(5, 2.5, n), 0, 10)
-    scores[0] = 0
-    return Instance.from_coordinates(points, scores, budget=budget, speed_kmh=70)
-
-
 def test_time_limit_returns_checked_tour_and_bound():
-    instance = paper_like(80, 8.0, 0)
+    instance = paper_instance(80, 8.0, seed=0)
     result = solve_scip(instance, time_limit=2.0)
     check_result(instance, result)
     assert result.status == "time_limit"
@@ -100,7 +90,7 @@ def test_time_limit_returns_checked_tour_and_bound():
 
 
 def test_stats_report_the_search():
-    instance = paper_like(30, 5.0, 3)
+    instance = paper_instance(30, 5.0, seed=3)
     result = solve_scip(instance, trivial=False)
     check_result(instance, result)
     assert result.status == "optimal"
@@ -112,7 +102,7 @@ def test_stats_report_the_search():
 
 
 def test_trivial_case_visits_everything():
-    instance = paper_like(40, 16.0, 1)  # a budget that fits every location
+    instance = paper_instance(40, 16.0, seed=1)  # a budget that fits every location
     tour = visit_all_tour(instance)
     assert tour is not None and sorted(tour[1:-1]) == sorted(np.flatnonzero(instance.scores > 0))
     result = solve_scip(instance)

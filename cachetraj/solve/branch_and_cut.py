@@ -9,9 +9,11 @@ the model's ``x`` / ``y`` variables, with the cut form of :mod:`cachetraj.models
 * at fractional LP points in every node (separation): min cuts of
   :func:`~cachetraj.solve.fractional.fractional_subtours`.
 
-Engine-side strengthening adds valid inequalities only, never a different formulation:
-the 2-cycle cuts ``x[i, j] + x[j, i] <= y[i]`` (the subtour cuts of the two-element sets).
-A heuristic tour seeds SCIP as its first incumbent, and visit variables are branched first.
+Optional engine-side strengthening adds valid inequalities only, never a different
+formulation: the 2-cycle cuts ``x[i, j] + x[j, i] <= y[i]`` (the subtour cuts of the
+two-element sets; off by default, they slowed the paper's instances down). A heuristic tour
+seeds SCIP as its first incumbent, and visit variables are branched first. SCIP's Gomory and
+aggregation separators and restarts are switched off (see :func:`_set_parameters`).
 """
 
 from __future__ import annotations
@@ -221,7 +223,7 @@ def solve_model(
     seed: int = 0,
     start_tour: Sequence[int] | None = None,
     fractional: bool = True,
-    strengthen: bool = True,
+    strengthen: bool = False,
     tolerance: float = 0.05,
     verbose: bool = False,
 ) -> dict[str, Any]:
@@ -466,10 +468,12 @@ def heuristic_tour(
     """
     from cachetraj.methods import METHODS, solve
 
-    # About 10 ms per location, at most a second and 5 % of the time limit.
-    budget = min(1.0, 0.01 * instance.n)
+    # 25 ms per location, at most 3 s and a tenth of the time limit: on the paper's 80-node
+    # instances the local search needs about 2 s to reach the optimum or come close, and a
+    # weak start costs the search far more than that.
+    budget = min(3.0, 0.025 * instance.n)
     if time_limit is not None:
-        budget = min(budget, 0.05 * time_limit)
+        budget = min(budget, 0.1 * time_limit)
     for method in ("heuristic", "greedy"):
         if method not in METHODS:
             continue
