@@ -119,7 +119,11 @@ def fig2_summary(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def table1(runs: pd.DataFrame) -> pd.DataFrame:
-    """Table I: our solver's and greedy's run time per ``D_max`` beside the paper's."""
+    """Table I: our solver's and greedy's run time per ``D_max`` beside the paper's.
+
+    ``solver_gap_pct`` is the exact solve's own mean gap when it stopped (0 where proven);
+    ``greedy_gap_pct`` the greedy's gap to the exact solve's score.
+    """
     paired = pair_runs(runs)
     rows = []
     for budget, group in paired.groupby("budget"):
@@ -130,6 +134,7 @@ def table1(runs: pd.DataFrame) -> pd.DataFrame:
                 "budget": budget,
                 "solver_s": group["runtime_s_exact"].mean(),
                 "solver_proven": f"{proven}/{len(group)}",
+                "solver_gap_pct": 100.0 * group["gap_exact"].fillna(0.0).mean(),
                 "greedy_s": group["runtime_s"].mean(),
                 "greedy_gap_pct": 100.0 * group["gap"].mean(),
                 "paper_solver": paper_solver if float(budget).is_integer() else "",
@@ -146,6 +151,7 @@ def format_table1(table: pd.DataFrame) -> str:
         header,
         ["solver (ours)", *(f"{s:.3g} s" for s in table["solver_s"])],
         ["  proven", *table["solver_proven"]],
+        ["  gap at stop", *(f"{g:.1f} %" for g in table["solver_gap_pct"])],
         ["solver (paper)", *table["paper_solver"]],
         ["greedy (ours)", *(f"{s * 1e3:.3g} ms" for s in table["greedy_s"])],
         ["greedy (paper)", *(_seconds(s) for s in table["paper_greedy_s"])],
