@@ -219,7 +219,11 @@ def _highs_loop(
     s, e = model.start, model.end
     stats = {"rounds": 0, "cuts": 0, "highs_s": 0.0}
     bound = _trivial_bound(model)
+    from cachetraj.solve.highs_loop import _root_cuts
+
     solver = _persistent_highs(model, seed=seed, log=log, warm_start=warm_start)
+    # the UTD loop's root phase works on any model with x, y and subtour_cuts
+    bound = min(bound, _root_cuts(solver, model, deadline, stats))
     arcs = list(model.A)
     arc_vars = [model.x[a] for a in arcs]
     while True:
