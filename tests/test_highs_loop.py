@@ -74,6 +74,7 @@ def test_tours_over_budget_by_round_off_are_cut_off(tiny_closed, monkeypatch):
     optimum = solve_brute_force(tiny_closed)
     tight = tiny_closed.with_budget(optimum.length)
     monkeypatch.setattr(highs_loop, "BUDGET_TOL", -0.01)
+    monkeypatch.setattr(highs_loop, "greedy_tour", lambda instance: [0, 0])  # may be tight
     result = solve_highs_loop(tight)
     check_result(tight, result)
     assert result.stats["nogoods"] >= 1
@@ -96,6 +97,14 @@ def test_path_out_of_budget_is_infeasible():
     result = solve_highs_loop(instance)
     assert result.status == "infeasible"
     check_result(instance, result)
+
+
+def test_path_over_budget_directly_but_not_through_a_detour():
+    times = [[0, 1, 3], [1, 0, 1], [3, 1, 0]]  # 0 -> 2 takes 3, 0 -> 1 -> 2 takes 2
+    instance = Instance.from_matrix(times, [0, 0, 0], budget=2, end=2)
+    result = solve_highs_loop(instance)
+    check_result(instance, result)
+    assert result.status == "optimal" and result.tour == (0, 1, 2)
 
 
 def forty_nodes() -> Instance:

@@ -43,10 +43,10 @@ _PROVEN = 1e-6  # relative score-to-bound distance accepted as a proof of optima
 class _Incumbent:
     """The best feasible tour seen, with its exactly recomputed score."""
 
-    def __init__(self, instance: Instance):
+    def __init__(self, instance: Instance, tour: Sequence[int]):
         self.instance = instance
-        self.tour: list[int] = [instance.start, instance.end]
-        self.score = instance.fixed_score
+        self.tour = list(tour)
+        self.score = float(instance.scores[sorted(set(tour))].sum())
 
     def length(self, tour: Sequence[int]) -> float:
         times = self.instance.times
@@ -127,7 +127,7 @@ def solve_highs_loop(
         ``optimal`` when the last round's solution is a single tour; ``time_limit`` with the
         best feasible tour seen (the start's part of each round's solution, or the greedy's),
         the least upper bound proven and the gap; ``infeasible`` for a path whose
-        start-to-end trip exceeds the budget. ``stats``: ``rounds`` (integer solves),
+        shortest start-to-end trip exceeds the budget. ``stats``: ``rounds`` (integer solves),
         ``cuts`` (their subtour cuts), ``nogoods`` (tours cut off for overrunning the
         budget by round-off), ``highs_s`` (time in those solves), ``build_s`` (greedy and
         model), and with ``root_cuts`` ``root_rounds``, ``root_cuts``, ``root_s``.
@@ -135,13 +135,13 @@ def solve_highs_loop(
     began = time.perf_counter()
     deadline = None if time_limit is None else began + time_limit
     s, e = instance.start, instance.end
-    if not instance.closed and instance.times[s, e] > instance.budget + BUDGET_TOL:
-        return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began)
     if cuts_per_subtour not in ("one", "all"):
         raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
+    first = greedy_tour(instance)  # None only if no tour fits at all
+    if first is None:
+        return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began)
 
-    incumbent = _Incumbent(instance)
-    incumbent.offer(greedy_tour(instance))
+    incumbent = _Incumbent(instance, first)
     model = build_utd_model(instance)
     build_s = time.perf_counter() - began
     bound = float(instance.scores[reachable(instance)].sum())
