@@ -13,11 +13,8 @@ from cachetraj.solve.enumerate import solve_brute_force
 from cachetraj.solve.exact import ENGINES, solve_exact
 from cachetraj.solve.highs_loop import solve_highs_loop
 
-#: the default loop, and the paper's plain one (integer subtours only, one cut per subtour)
-CONFIGS = {
-    "default": {},
-    "plain": {"root_cuts": False, "cuts_per_subtour": "one", "warm_start": False},
-}
+#: the default loop, and the paper's plain one (integer subtours only, no MIP start)
+CONFIGS = {"default": {}, "plain": {"root_cuts": False, "warm_start": False}}
 
 
 def agrees_with_brute_force(instance: Instance, options: dict) -> None:
@@ -51,10 +48,11 @@ def two_clusters() -> Instance:
     return Instance.from_coordinates(coords, [0, 5, 5, 5, 5, 5, 5], budget=6.5)
 
 
+@pytest.mark.parametrize("cuts", ["one", "all"])
 @pytest.mark.parametrize("config", CONFIGS)
-def test_subtours_are_cut(config):
+def test_subtours_are_cut(config, cuts):
     instance = two_clusters()
-    result = solve_highs_loop(instance, **CONFIGS[config])
+    result = solve_highs_loop(instance, cuts_per_subtour=cuts, **CONFIGS[config])
     check_result(instance, result)
     assert result.status == "optimal" and result.score == 15
     cuts = result.stats["cuts"] + result.stats.get("root_cuts", 0)
