@@ -502,7 +502,8 @@ def run_sweep(
     pandas.DataFrame
         All rows of the sweep, in grid order.
     """
-    from tqdm.auto import tqdm
+    # the plain bar: tqdm.auto needs ipywidgets in notebooks, else prints a line per update
+    from tqdm import tqdm
 
     out = Path(out)
     parquet = out if out.suffix.lower() == ".parquet" else None
@@ -524,6 +525,7 @@ def run_sweep(
                 unit="run",
                 disable=not progress,
                 dynamic_ncols=True,
+                mininterval=0.5,
             )
             try:
                 for row in executor.map_unordered(run, todo):
