@@ -5,7 +5,9 @@ cuts found so far on HiGHS, through Pyomo's persistent appsi interface so that o
 rows are sent; the subtours of the integer solution
 (:func:`~cachetraj.solve.separation.integer_subtours`) get subtour cuts, until the solution
 is one tour. HiGHS offers no lazy-constraint callback, so every round restarts its
-branch-and-bound (see ``shared/PEERS.md``); the best tour seen is passed on as a MIP start.
+branch-and-bound (see ``shared/PEERS.md``). Two additions keep that affordable, both exact:
+the best tour seen is passed on as a MIP start, and by default the LP relaxation's
+fractional subtours are cut once, before the first round.
 """
 
 from __future__ import annotations
