@@ -16,23 +16,21 @@ import pytest
 from conftest import OP_DIR
 
 from cachetraj import METHODS, check_result, solve
+from cachetraj.io import read_instance
 from cachetraj.solve.exact import ENGINES, solve_exact
 
-io = pytest.importorskip("cachetraj.io")
-
+_FAST_TSILIGIRIDES = {
+    1: ("05", "10", "15", "70", "73", "75", "80", "85"),
+    2: ("20", "23", "25", "45"),
+    3: ("015", "035", "050", "100", "105", "110"),
+}
 FAST = {
-    *(
-        f"tsiligirides/set1/tsiligirides_problem_1_budget_{t}.txt"
-        for t in ("05", 10, 15, 70, 73, 75)
-    ),
-    *(f"tsiligirides/set1/tsiligirides_problem_1_budget_{t}.txt" for t in (80, 85)),
-    *(f"tsiligirides/set2/tsiligirides_problem_2_budget_{t}.txt" for t in (20, 23, 25, 45)),
-    *(f"tsiligirides/set3/tsiligirides_problem_3_budget_{t}.txt" for t in ("015", "035", "050")),
-    *(f"tsiligirides/set3/tsiligirides_problem_3_budget_{t}.txt" for t in (100, 105, 110)),
-    "oplib/instances/gen1/att48-gen1-50.oplib",
-    "oplib/instances/gen1/gr48-gen1-50.oplib",
-    "oplib/instances/gen1/hk48-gen1-50.oplib",
-    "oplib/instances/gen2/att48-gen2-50.oplib",
+    f"tsiligirides/set{k}/tsiligirides_problem_{k}_budget_{budget}.txt"
+    for k, budgets in _FAST_TSILIGIRIDES.items()
+    for budget in budgets
+} | {
+    f"oplib/instances/gen{g}/{name}-gen{g}-50.oplib"
+    for g, name in ((1, "att48"), (1, "gr48"), (1, "hk48"), (2, "att48"))
 }
 TIME_LIMIT = {True: 60.0, False: 300.0}  # fast rows, slow rows
 HEURISTIC_ROWS = {f"oplib/instances/gen{g}/att48-gen{g}-50.oplib" for g in (1, 2, 3)}
@@ -51,21 +49,21 @@ def proven_rows() -> list[dict]:
 ROWS = proven_rows()
 
 
-def cases() -> list:
+def cases(rows: list[dict]) -> list:
     return [
         pytest.param(
             row,
             id=row["instance"].rsplit("/", 1)[-1],
             marks=() if row["instance"] in FAST else pytest.mark.slow,
         )
-        for row in ROWS
+        for row in rows
     ]
 
 
 def load(row: dict):
     if not OP_DIR.is_dir():
         pytest.skip(f"benchmark data not found at {OP_DIR}")
-    return io.read_instance(OP_DIR / row["instance"])
+    return read_instance(OP_DIR / row["instance"])
 
 
 def test_fast_rows_exist(op_dir):
@@ -73,7 +71,7 @@ def test_fast_rows_exist(op_dir):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-@pytest.mark.parametrize("row", cases())
+@pytest.mark.parametrize("row", cases(ROWS))
 def test_exact_reproduces_proven_optimum(row, engine):
     instance = load(row)
     best = float(row["best_known"])
@@ -87,7 +85,7 @@ def test_exact_reproduces_proven_optimum(row, engine):
 
 
 @pytest.mark.parametrize("method", sorted(set(METHODS) - EXACT_METHODS))
-@pytest.mark.parametrize("row", [r for r in cases() if r.values[0]["instance"] in HEURISTIC_ROWS])
+@pytest.mark.parametrize("row", cases([row for row in ROWS if row["instance"] in HEURISTIC_ROWS]))
 def test_no_heuristic_beats_a_proven_optimum(row, method):
     instance = load(row)
     result = solve(instance, method, time_limit=0.5)
