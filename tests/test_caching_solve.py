@@ -260,3 +260,16 @@ def test_check_cache_rejects(medium):
         check_caching_result(
             instance, catalogue, type(result)(**{**result.__dict__, "score": result.score + 1})
         )
+
+
+def test_shared_ranking_separates(medium):
+    """With one ranking everywhere (locality 0) the reward is (tour demand) x (cache mass):
+    the optimum is the UTD optimum on demand times the best knapsack, the most-popular cache."""
+    instance, _ = medium
+    catalogue = zipf_catalogue(instance, files=8, locality=0.0, sizes="uniform", seed=5)
+    joint = solve_caching(instance, catalogue)
+    utd = solve(instance.with_scores(catalogue.demand), "exact")
+    popular = solve_caching(instance, catalogue, method="most-popular", tour_method="exact")
+    mass = catalogue.popularity[0, [catalogue.file_index(f) for f in popular.cache]].sum()
+    assert checked(instance, catalogue, joint) == pytest.approx(utd.score * mass)
+    assert checked(instance, catalogue, popular) == pytest.approx(joint.score)
