@@ -163,7 +163,9 @@ def _perturb_and_repair(
 
 
 def _key(data: TourData, t: np.ndarray) -> tuple[float, float]:
-    return float(data.scores[np.unique(t)].sum()), tour_ops.length(data, t)
+    # a tour repeats no location but the start of a closed one
+    distinct = t[:-1] if t[0] == t[-1] else t
+    return float(data.scores[distinct].sum()), tour_ops.length(data, t)
 
 
 def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:

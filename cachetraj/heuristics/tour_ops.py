@@ -48,7 +48,7 @@ def best_two_opt(data: TourData, t: np.ndarray, sub: np.ndarray | None = None):
     hops = len(t) - 1
     if hops < 3:
         return 0.0, 0, 0
-    sub = data.times[np.ix_(t, t)] if sub is None else sub
+    sub = data.times[t][:, t] if sub is None else sub
     w = np.diagonal(sub, 1)
     delta = sub[:-1, :-1] + sub[1:, 1:] - w[:, None] - w[None, :]
     if not data.symmetric:
@@ -77,7 +77,7 @@ def best_or_opt(
     ``t[j]`` and ``t[j + 1]``; ``delta >= 0`` if no move shortens the tour.
     """
     hops = len(t) - 1
-    sub = data.times[np.ix_(t, t)] if sub is None else sub
+    sub = data.times[t][:, t] if sub is None else sub
     w = np.diagonal(sub, 1)
     best = (0.0, (0, 0, 0, False))
     if not data.symmetric:
@@ -126,7 +126,7 @@ def shorten(
 ) -> np.ndarray:
     """Best-improvement 2-opt and Or-opt until neither shortens the tour (or the deadline)."""
     while time.perf_counter() < deadline:
-        sub = data.times[np.ix_(t, t)]
+        sub = data.times[t][:, t]
         delta_2, i, j = best_two_opt(data, t, sub)
         delta_or, move = best_or_opt(data, t, max_segment, sub)
         if min(delta_2, delta_or) >= -EPS:
@@ -139,11 +139,7 @@ def insertion_costs(data: TourData, t: np.ndarray, candidates: np.ndarray) -> np
     """``cost[c, h]``: added time of inserting ``candidates[c]`` into hop ``h``."""
     times = data.times
     head, tail = t[:-1], t[1:]
-    return (
-        times[np.ix_(head, candidates)].T
-        + times[np.ix_(candidates, tail)]
-        - times[head, tail][None, :]
-    )
+    return times[head][:, candidates].T + times[candidates][:, tail] - times[head, tail][None, :]
 
 
 def insert_greedily(
@@ -219,7 +215,7 @@ def best_swap(
     masked = np.where(touching, np.inf, top_cost[:, None, :])
     choice = np.argmin(masked, axis=2)
     elsewhere = np.take_along_axis(masked, choice[..., None], axis=2)[..., 0]
-    bridge = times[np.ix_(before, candidates)].T + times[np.ix_(candidates, after)]
+    bridge = times[before][:, candidates].T + times[candidates][:, after]
     bridge = bridge - times[before, after][None, :]  # into the new hop (before, after)
     use_bridge = bridge < elsewhere
     added = np.where(use_bridge, bridge, elsewhere)
