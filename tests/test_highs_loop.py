@@ -59,10 +59,8 @@ def test_subtours_are_cut(config, cuts):
     assert cuts > 0
 
 
-def test_plain_loop_needs_rounds():
-    result = solve_highs_loop(two_clusters(), **CONFIGS["plain"])
-    assert result.stats["rounds"] >= 2
-    assert "root_rounds" not in result.stats
+def test_plain_loop_cuts_no_fractional_point():
+    assert "root_rounds" not in solve_highs_loop(two_clusters(), **CONFIGS["plain"]).stats
 
 
 def test_tours_over_budget_by_round_off_are_cut_off(tiny_closed, monkeypatch):
@@ -124,11 +122,17 @@ def test_time_limit_returns_a_bounded_feasible_tour(time_limit):
         assert result.score >= solve(instance, "greedy").score - 1e-9
 
 
-def test_stats_recorded(tiny_closed):
-    stats = solve_highs_loop(tiny_closed).stats
-    assert stats["rounds"] >= 1
-    assert stats["build_s"] > 0 and stats["highs_s"] > 0
-    assert {"cuts", "nogoods", "root_rounds", "root_cuts"} <= set(stats)
+def test_stats_recorded():
+    stats = solve_highs_loop(two_clusters()).stats
+    assert stats["root_rounds"] >= 1 and stats["build_s"] > 0
+    assert {"rounds", "cuts", "nogoods", "highs_s", "root_cuts", "root_s"} <= set(stats)
+    plain = solve_highs_loop(two_clusters(), **CONFIGS["plain"]).stats
+    assert plain["rounds"] >= 2 and plain["cuts"] >= 2 and plain["highs_s"] > 0
+
+
+def test_no_round_when_the_greedy_meets_the_bound(all_fit):
+    result = solve_highs_loop(all_fit)
+    assert result.status == "optimal" and result.stats["rounds"] == 0
 
 
 def test_positive_gap_still_bounded(tiny_closed):

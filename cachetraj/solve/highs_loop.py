@@ -163,7 +163,11 @@ def solve_highs_loop(
             stats=stats,
         )
 
-    if len(model.A) == 0:  # a closed tour with nothing in reach: only (s, s)
+    def proven() -> bool:
+        return bound - incumbent.score <= _PROVEN * max(1.0, abs(incumbent.score))
+
+    # nothing in reach (no arcs), or the greedy's tour visits every location in reach
+    if len(model.A) == 0 or proven():
         return finish("optimal")
 
     solver = Highs()
@@ -192,6 +196,8 @@ def solve_highs_loop(
         bound = min(bound, _root_cuts(solver, model, deadline, stats))
 
     while True:
+        if proven():  # a tour met the bound: no round is needed to prove it
+            return finish("optimal")
         if deadline is not None:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
@@ -234,8 +240,7 @@ def solve_highs_loop(
                 f"{len(subtours)} subtours, {stats['cuts']} cuts"
             )
         if not new_rows:
-            proven = bound - incumbent.score <= _PROVEN * max(1.0, abs(incumbent.score))
-            return finish("optimal" if proven else "feasible")
+            return finish("optimal" if proven() else "feasible")
         solver.add_constraints(new_rows)
 
 
