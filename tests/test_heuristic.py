@@ -164,3 +164,49 @@ def test_tsiligirides_never_above_the_optimum(op_dir):
     assert len(gaps) == 49
     # a mean gap, not an exact value: the search is a heuristic
     assert np.mean(gaps) < 0.01
+
+
+def _scattered(n: int, budget: float, *, end: int = 0, seed: int = 0) -> Instance:
+    rng = np.random.default_rng(seed)
+    coords = rng.uniform(-1, 1, (n, 2))
+    scores = rng.integers(0, 10, n)
+    return Instance.from_coordinates(coords, scores, budget=budget, speed_kmh=70, end=end)
+
+
+@pytest.mark.parametrize("end", [0, 1])
+def test_large_instance_without_a_dense_matrix(end):
+    instance = _scattered(2000, 6, end=end)
+    result = solve(instance, "heuristic", time_limit=2)
+    assert instance.metric._matrix is None
+    assert result.stats["neighbours"] > 0  # the candidate-list search ran
+    checked = check_result(instance, result)
+    assert checked.score > instance.fixed_score  # it found something to visit
+    assert instance.metric._matrix is None
+
+
+def test_candidate_lists_on_a_small_instance_match_the_checker():
+    # forcing the large-instance path where brute force can still judge it
+    for seed in range(5):
+        instance = _scattered(11, 3, seed=seed, end=seed % 2)
+        result = solve(instance, "heuristic", large=True, max_iterations=5)
+        check_result(instance, result)
+        assert result.score <= solve_brute_force(instance).score + 1e-9
+
+
+def test_large_path_over_budget_is_infeasible():
+    coords = [(0, 0), (100, 0), (1, 1)]
+    instance = Instance.from_coordinates(coords, [1, 1, 1], budget=4, end=1)
+    assert solve(instance, "heuristic", large=True).status == "infeasible"
+
+
+def test_neighbour_lists_exclude_self_and_duplicates_are_fine():
+    from cachetraj.heuristics.neighbours import nearest_neighbours
+
+    coords = np.array([(0, 0), (0, 0), (1, 0), (2, 0), (0, 3)], dtype=float)
+    instance = Instance.from_coordinates(coords, [0, 1, 1, 1, 1], budget=10)
+    near = nearest_neighbours(instance, 2)
+    for i, row in enumerate(near.near):
+        assert i not in row
+    assert near.time[2].tolist() == pytest.approx([1.0, 1.0])  # 2 is 1 away from 0, 1 and 3
+    for j in range(instance.n):
+        assert all(j in near.near[i] for i in near.reverse(j))
