@@ -35,11 +35,15 @@ DEFAULT_TIME_LIMIT = 0.5
 DENSE_LIMIT = 1500
 #: Iterations without a new best before the search goes back to the best tour.
 RESTART_AFTER = 40
+#: Iterations without a new best over which the largest perturbation grows to the tour.
+GROW_OVER = 30
 #: Record-to-record acceptance: a tour within this fraction of the best score may replace
 #: the current one.
 ACCEPT = 0.97
 #: Relative noise on the insertion ratios when a perturbed tour is repaired.
 NOISE = 0.3
+#: Relative noise on the insertion ratios of a fresh restart.
+FRESH_NOISE = 0.6
 
 
 def heuristic(
@@ -136,7 +140,12 @@ def search(
         else:
             stale += 1
             if stale % RESTART_AFTER == 0:
-                current, current_key = best, best_key
+                # alternately back to the best tour and afresh from a noisy construction
+                if (stale // RESTART_AFTER) % 2:
+                    current = _fresh_start(data, t, rng, deadline)
+                    current_key = _key(data, current)
+                else:
+                    current, current_key = best, best_key
     return best, iteration, found
 
 
@@ -145,7 +154,7 @@ def _perturb_and_repair(
 ) -> np.ndarray:
     interior = len(t) - 2
     if interior > 0:
-        most = max(1, min(interior, 1 + interior * min(stale, 30) // 60))
+        most = max(1, min(interior, 1 + interior * min(stale, GROW_OVER) // GROW_OVER))
         size = int(rng.integers(1, most + 1))
         if rng.random() < 0.5:
             first = int(rng.integers(1, interior - size + 2))
@@ -159,6 +168,17 @@ def _perturb_and_repair(
     open_ = open_mask(data, kept)
     open_[out] = False
     repaired, _ = tour_ops.insert_greedily(data, kept, open_, noise=NOISE, rng=rng)
+    return improve(data, repaired, deadline)
+
+
+def _fresh_start(
+    data: TourData, t: np.ndarray, rng: np.random.Generator, deadline: float
+) -> np.ndarray:
+    # the tour emptied (but for the start-to-end path it began with), refilled with noise
+    empty = np.array([t[0], t[-1]]) if data.times[t[0], t[-1]] <= data.budget else t
+    repaired, _ = tour_ops.insert_greedily(
+        data, empty, open_mask(data, empty), noise=FRESH_NOISE, rng=rng
+    )
     return improve(data, repaired, deadline)
 
 
