@@ -225,6 +225,7 @@ def solve_model(
     fractional: bool = True,
     strengthen: bool = False,
     tolerance: float = 0.05,
+    visits_first: bool = True,
     verbose: bool = False,
 ) -> dict[str, Any]:
     """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
@@ -248,6 +249,8 @@ def solve_model(
         Add the 2-cycle cuts :func:`add_two_cycle_cuts`.
     tolerance
         Smallest violation of a fractional cut worth adding.
+    visits_first
+        Branch on visit variables ``y`` before arc variables.
     verbose
         Show SCIP's log.
 
@@ -284,8 +287,9 @@ def solve_model(
         sepafreq=1,
         needscons=False,
     )
-    for var in handler.visit_vars:
-        scip.chgVarBranchPriority(var, 10)
+    if visits_first:
+        for var in handler.visit_vars:
+            scip.chgVarBranchPriority(var, 10)
     _set_parameters(scip, translation, time_limit, seed)
     if start_tour is not None:
         _add_start(model, translation, start_tour)

@@ -20,7 +20,7 @@ def solve_exact(
     *,
     time_limit: float | None = None,
     seed: int = 0,
-    engine: str = "highs-loop",
+    engine: str = "scip",
     **options: Any,
 ) -> Result:
     """Solve ``instance`` to proven optimality (or until ``time_limit``) with ``engine``.
@@ -34,7 +34,8 @@ def solve_exact(
     seed
         Seed of the engine's solver.
     engine
-        A key of :data:`ENGINES`.
+        A key of :data:`ENGINES`: ``scip`` (branch-and-cut, the default) or ``highs-loop``
+        (the paper's lazy re-solve loop).
     **options
         Passed on to the engine.
 
