@@ -237,7 +237,7 @@ def solve_model(
         ``y``, ``A``, ``arcs_out``, ``start``, ``end``); it may add variables, constraints
         and its own objective.
     time_limit
-        Seconds for SCIP (``None``: no limit).
+        Seconds for the translation and SCIP (``None``: no limit).
     seed
         SCIP's random seed shift.
     start_tour
@@ -264,6 +264,8 @@ def solve_model(
     began = time.perf_counter()
     translation = translate(model)
     stats: dict[str, Any] = {"translate_s": time.perf_counter() - began}
+    if time_limit is not None:
+        time_limit = max(0.0, time_limit - stats["translate_s"])
     if translation.infeasible:
         return {
             "status": "infeasible",
@@ -405,13 +407,15 @@ def solve_scip(
         it fits the budget it is optimal and no search is needed.
     **options
         Passed to :func:`solve_model` (``fractional``, ``strengthen``, ``tolerance``,
-        ``verbose``).
+        ``visits_first``, ``verbose``).
 
     Returns
     -------
     Result
-        ``optimal`` (proven, ``bound = score``), ``time_limit`` (best tour, SCIP's bound) or
-        ``infeasible``. ``stats`` holds nodes, cuts by kind, separation rounds, root bound.
+        ``optimal`` (proven, ``bound = score``), ``time_limit`` (best tour, SCIP's bound),
+        ``feasible`` (only if SCIP's tour overran the budget beyond ``BUDGET_TOL``: the start
+        tour, with SCIP's bound) or ``infeasible``. ``stats`` holds nodes, cuts by kind,
+        separation calls, root bound and times.
     """
     began = time.perf_counter()
 
@@ -437,11 +441,15 @@ def solve_scip(
     stats.update(outcome["stats"])
     if outcome["status"] == "infeasible":
         return Result.infeasible(METHOD, runtime_s=elapsed(), stats=stats)
-    tour = outcome["tour"]
-    if tour is None:  # no solution in time: the tour (start, end) is the fallback
-        tour = [instance.start, instance.end]
+    fallback = start_tour or [instance.start, instance.end]
+    tour = outcome["tour"] or fallback  # no solution in time: the start tour, else (s, e)
     result = Result.from_indices(instance, tour, method=METHOD, status=outcome["status"])
-    if outcome["status"] == "optimal":
+    if result.length > instance.budget + BUDGET_TOL:
+        # SCIP's tolerances let the tour overrun the budget by more than the checker allows:
+        # no proof for the true budget, so report the start tour with SCIP's bound.
+        stats["overrun_tour"] = list(tour)
+        result = Result.from_indices(instance, fallback, method=METHOD, status="feasible")
+    if result.status == "optimal":
         bound = result.score
     elif outcome["bound"] is None:  # every reachable score: the bound that needs no search
         bound = instance.fixed_score + float(instance.scores[_optional_reachable(instance)].sum())
