@@ -145,6 +145,13 @@ def run_paper(args) -> None:
         found = pyvrp_solve(instance, args.time, seed)
         if found is not None:
             scores["pyvrp"] = found
+        if args.long_time:
+            tag = f"@{args.long_time:g}s"
+            result = solve(instance, "heuristic", time_limit=args.long_time, seed=seed)
+            scores["heuristic" + tag] = (check_result(instance, result).score, result.runtime_s)
+            found = pyvrp_solve(instance, args.long_time, seed)
+            if found is not None:
+                scores["pyvrp" + tag] = found
         proven = best["status"] == "optimal"
         for method, (score, _) in scores.items():
             if proven and score > float(best["score"]) + 1e-6:
@@ -165,7 +172,8 @@ def run_paper(args) -> None:
                     "seconds": round(seconds, 4),
                 }
             )
-    write_csv(rows, args.results / "heuristics_paper.csv")
+    suffix = "" if args.long_time is None else f"_long{args.long_time:g}"
+    write_csv(rows, args.results / f"heuristics_paper{suffix}.csv")
     print_summary(rows, args)
 
 
@@ -175,7 +183,7 @@ def print_summary(rows: list[dict], args) -> None:
         f"\nGap to the optimum, paper instances, seeds 0..{args.seeds - 1}, budgets "
         f"{args.budgets}, time {args.time:g} s for heuristic/pyvrp (proven optima only)"
     )
-    print(f"{'n':>4} {'method':<13} {'mean gap %':>10} {'worst %':>8} {'mean s':>8} {'count':>6}")
+    print(f"{'n':>4} {'method':<15} {'mean gap %':>10} {'worst %':>8} {'mean s':>8} {'count':>6}")
     for n in args.sizes:
         for method in methods:
             chosen = [r for r in rows if r["n"] == n and r["method"] == method and r["proven"]]
@@ -184,7 +192,7 @@ def print_summary(rows: list[dict], args) -> None:
             gaps = [r["gap_pct"] for r in chosen]
             seconds = [r["seconds"] for r in chosen]
             print(
-                f"{n:>4} {method:<13} {np.mean(gaps):>10.3f} {np.max(gaps):>8.3f} "
+                f"{n:>4} {method:<15} {np.mean(gaps):>10.3f} {np.max(gaps):>8.3f} "
                 f"{np.mean(seconds):>8.4f} {len(chosen):>6}"
             )
         unproven = {(r["seed"], r["budget"]) for r in rows if r["n"] == n and not r["proven"]}
@@ -253,6 +261,9 @@ def main() -> None:
     parser.add_argument("--budgets", type=float, nargs="+", default=[2, 4, 6, 8, 10, 12, 14, 16])
     parser.add_argument("--time", type=float, default=None, help="seconds per heuristic run")
     parser.add_argument("--exact-time", type=float, default=120.0)
+    parser.add_argument(
+        "--long-time", type=float, default=None, help="also run heuristic and PyVRP this long"
+    )
     parser.add_argument("--large", action="store_true")
     parser.add_argument("--large-sizes", type=int, nargs="+", default=[1000, 10000])
     parser.add_argument("--large-budgets", type=float, nargs="+", default=[4, 8, 16])
