@@ -48,17 +48,17 @@ class _Incumbent:
     def __init__(self, instance: Instance, tour: Sequence[int]):
         self.instance = instance
         self.tour = list(tour)
-        self.score = float(instance.scores[sorted(set(tour))].sum())
+        self.score = self.score_of(tour)
 
-    def length(self, tour: Sequence[int]) -> float:
-        times = self.instance.times
-        return float(sum(times[a, b] for a, b in zip(tour, tour[1:], strict=False)))
+    def score_of(self, tour: Sequence[int]) -> float:
+        return float(self.instance.scores[sorted(set(tour))].sum())
 
     def offer(self, tour: Sequence[int]) -> bool:
         """Keep ``tour`` if it fits the budget and beats the incumbent; say if it fits."""
-        if self.length(tour) > self.instance.budget + BUDGET_TOL:
+        times = self.instance.times
+        if float(times[tour[:-1], tour[1:]].sum()) > self.instance.budget + BUDGET_TOL:
             return False
-        score = float(self.instance.scores[sorted(set(tour))].sum())
+        score = self.score_of(tour)
         if score > self.score:
             self.tour, self.score = list(tour), score
         return True
