@@ -26,7 +26,7 @@ from cachetraj.result import Result
 #: Neighbours per location.
 NEIGHBOURS = 10
 #: Largest pool (tour and nearby locations) that the dense search polishes.
-POOL_LIMIT = 800
+POOL_LIMIT = 1200
 #: Smallest length change that counts as an improvement.
 EPS = 1e-9
 
@@ -70,8 +70,8 @@ def large_heuristic(
             break  # the budget shortening freed takes no one
     t = tour.sequence()
     polished = 0
-    pool = _pool(tour)
-    if len(pool) <= POOL_LIMIT and time.perf_counter() < deadline:
+    pool = _pool(tour, POOL_LIMIT)
+    if len(pool) and time.perf_counter() < deadline:
         t, polished = _polish(instance, pool, t, deadline, seed, max_iterations)
     return Result.from_indices(
         instance,
@@ -88,10 +88,22 @@ def large_heuristic(
     )
 
 
-def _pool(tour: _Tour) -> np.ndarray:
-    """The tour's locations and the scored locations next to it, start first."""
+def _pool(tour: _Tour, limit: int) -> np.ndarray:
+    """The tour's locations and, up to ``limit`` in all, the scored ones nearest to it.
+
+    Start first. Empty if the tour alone has ``limit`` locations or more.
+    """
+    on = np.flatnonzero(tour.on)
+    if len(on) >= limit:
+        return np.array([], dtype=np.int64)
+    near = tour.unvisited(tour.near_tour())
+    if len(on) + len(near) > limit:
+        # keep those closest to a tour location, by their own neighbour lists
+        lists = tour.neighbours.near[near]
+        gap = np.where(tour.on[lists], tour.neighbours.time[near], np.inf).min(axis=1)
+        near = near[np.argsort(gap, kind="stable")[: limit - len(on)]]
+    nodes = np.union1d(on, near)
     start = tour.instance.start
-    nodes = np.union1d(np.flatnonzero(tour.on), tour.unvisited(tour.near_tour()))
     return np.concatenate(([start], nodes[nodes != start]))
 
 
