@@ -16,6 +16,7 @@ from cachetraj.check import Checked, check, check_result
 from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistance
 from cachetraj.errors import InputError, TourError
 from cachetraj.generate import paper_instance
+from cachetraj.heuristics import greedy, greedy_2opt, greedy_added, heuristic
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.io import Scenario, load_scenario, read_instance, read_kul, read_oplib
 from cachetraj.methods import METHODS, solve
@@ -42,6 +43,10 @@ __all__ = [
     "check",
     "check_cache",
     "check_result",
+    "greedy",
+    "greedy_2opt",
+    "greedy_added",
+    "heuristic",
     "load_catalogue",
     "load_scenario",
     "paper_instance",
