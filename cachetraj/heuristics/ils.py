@@ -3,9 +3,11 @@
 Each iteration perturbs the current tour (removes a random segment or random locations),
 repairs it by noisy ratio insertion that keeps the removed locations out, and descends to a
 local optimum of :func:`~cachetraj.heuristics.local_search.improve` (insertion, 2-opt,
-Or-opt, exchanges). A tour replaces the current one if its score is not lower; after a run of
-iterations without a new best the search restarts from the best tour. Perturbations grow
-with the number of iterations since the last new best.
+Or-opt, exchanges). A tour replaces the current one if its score is within
+:data:`ACCEPT` of the best (record-to-record travel); after a run of iterations without a
+new best the search restarts, alternately from the best tour and from a noisy construction.
+Perturbations grow with the number of iterations since the last new best, up to the whole
+tour. Every move is priced in one numpy pass over the tour's submatrix (:mod:`.tour_ops`).
 
 Determinism: every random choice comes from ``numpy.random.default_rng(seed)``, so the same
 seed and the same number of iterations give the same tour. A wall-clock limit makes the
@@ -33,7 +35,7 @@ from cachetraj.result import Result
 DEFAULT_TIME_LIMIT = 0.5
 #: Above this many locations the dense-matrix search gives way to :mod:`.large`.
 DENSE_LIMIT = 1500
-#: Iterations without a new best before the search goes back to the best tour.
+#: Iterations without a new best before each restart.
 RESTART_AFTER = 40
 #: Iterations without a new best over which the largest perturbation grows to the tour.
 GROW_OVER = 30
