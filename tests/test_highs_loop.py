@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pyomo.environ as pyo
 import pytest
 from conftest import tiny_instances
 from hypothesis import given, settings
 
-from cachetraj import Instance, check_result, solve
+from cachetraj import Instance, build_utd_model, check, check_result, solve
 from cachetraj.solve import highs_loop
 from cachetraj.solve.enumerate import solve_brute_force
 from cachetraj.solve.exact import ENGINES, solve_exact
-from cachetraj.solve.highs_loop import solve_highs_loop
+from cachetraj.solve.highs_loop import solve_highs_loop, solve_model_by_cuts
 
 #: the default loop, and the paper's plain one (integer subtours only, no MIP start)
 CONFIGS = {"default": {}, "plain": {"root_cuts": False, "warm_start": False}}
@@ -153,3 +154,26 @@ def test_exact_dispatch(tiny_closed):
     assert "highs-loop" in ENGINES
     with pytest.raises(ValueError, match="unknown exact engine"):
         solve_exact(tiny_closed, engine="gurobi")
+
+
+def test_model_level_loop_on_an_extended_model(tiny_closed):
+    # a side rule of an analyst's (2 and 3 exclude each other), no start tour, own objective
+    model = build_utd_model(tiny_closed)
+    model.exclusive = pyo.Constraint(expr=model.y[2] + model.y[3] <= 1)
+    outcome = solve_model_by_cuts(model)
+    expected = max(
+        solve(tiny_closed.with_scores([0, 3, 0, 4, 2, 10]), "brute-force").score,
+        solve(tiny_closed.with_scores([0, 3, 5, 0, 2, 10]), "brute-force").score,
+    )
+    assert outcome["status"] == "optimal"
+    assert outcome["objective"] == pytest.approx(expected) == outcome["bound"]
+    assert not {2, 3} <= set(outcome["tour"])
+    ids = [tiny_closed.ids[i] for i in outcome["tour"]]
+    assert check(tiny_closed, ids).score == pytest.approx(expected)
+    assert {"rounds", "cuts", "nogoods", "highs_s", "root_rounds"} <= set(outcome["stats"])
+
+
+def test_model_level_loop_reports_an_infeasible_model():
+    instance = Instance.from_coordinates([(0, 0), (5, 0), (1, 0)], [1, 2, 3], budget=4, end=1)
+    outcome = solve_model_by_cuts(build_utd_model(instance), root_cuts=False)
+    assert outcome["status"] == "infeasible" and outcome["tour"] is None

@@ -7,8 +7,9 @@ project's subtour-cut engines, unchanged:
     Branch-and-cut, :func:`cachetraj.solve.branch_and_cut.solve_model`: subtour cuts
     separated at fractional points in every node.
 ``highs-loop``
-    The paper's loop on HiGHS (as :mod:`cachetraj.solve.highs_loop` for UTD, same HiGHS
-    settings): solve, cut the integer solution's subtours off, solve again, until one tour.
+    The paper's loop on HiGHS, :func:`cachetraj.solve.highs_loop.solve_model_by_cuts` (the
+    UTD method's loop, with a cut per node of each subtour): solve, cut the integer
+    solution's subtours off, solve again, until one tour.
     Every round restarts branch-and-bound; on the joint model this is far slower than
     ``scip`` (20 locations x 20 files: no proof in 60 s against 3 s).
 
@@ -20,11 +21,16 @@ incumbent and the solver's start.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import pyomo.environ as pyo
 
+# Load the subpackage while cachetraj/__init__ runs (it imports this module first): imported
+# for the first time later, it would replace the function cachetraj.solve bound there.
+import cachetraj.solve  # noqa: F401
 from cachetraj.caching.catalogue import Catalogue
 from cachetraj.caching.heuristics import (
     alternating,
@@ -35,9 +41,8 @@ from cachetraj.caching.heuristics import (
 )
 from cachetraj.caching.model import build_caching_model, check_alignment
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.models.utd import add_subtour_cut, reachable, tour_from_values
+from cachetraj.models.utd import reachable
 from cachetraj.result import Result
-from cachetraj.solve.separation import integer_subtours
 
 #: Relative reward-to-bound distance accepted as a proof of optimality.
 PROVEN = 1e-6
@@ -214,60 +219,41 @@ def _highs_loop(
     warm_start: bool,
     log: bool,
 ) -> tuple[str, float, dict]:
-    from pyomo.contrib.appsi.base import TerminationCondition
+    from cachetraj.solve.highs_loop import solve_model_by_cuts
 
-    s, e = model.start, model.end
-    stats = {"rounds": 0, "cuts": 0, "highs_s": 0.0}
-    bound = _trivial_bound(model)
-    from cachetraj.solve.highs_loop import _root_cuts
+    catalogue = model.catalogue
 
-    solver = _persistent_highs(model, seed=seed, log=log, warm_start=warm_start)
-    # the UTD loop's root phase works on any model with x, y and subtour_cuts
-    bound = min(bound, _root_cuts(solver, model, deadline, stats))
-    arcs = list(model.A)
-    arc_vars = [model.x[a] for a in arcs]
-    while True:
-        if deadline is not None:
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0:
-                return "time_limit", bound, stats
-            solver.config.time_limit = remaining
-        if warm_start:
-            _set_start(model, incumbent.tour, incumbent.cache)
-        tick = time.perf_counter()
-        results = solver.solve(model)
-        stats["highs_s"] += time.perf_counter() - tick
-        stats["rounds"] += 1
-        condition = results.termination_condition
-        if condition not in (TerminationCondition.optimal, TerminationCondition.maxTimeLimit):
-            raise RuntimeError(f"HiGHS stopped with {condition} in round {stats['rounds']}")
-        if results.best_objective_bound is not None:
-            # a relaxation of the true problem: its bound holds for the true optimum
-            bound = min(bound, results.best_objective_bound)
-        if results.best_feasible_objective is None:
-            return "time_limit", bound, stats
-        primals = solver.get_primals(vars_to_load=arc_vars)
-        values = {a: primals[v] for a, v in zip(arcs, arc_vars, strict=True)}
-        tour = tour_from_values(model, values)
-        fits = incumbent.offer(tour)
-        if condition == TerminationCondition.maxTimeLimit:
-            return "time_limit", bound, stats
-        new_rows = [
-            add_subtour_cut(model, subset, k)
-            for subset in integer_subtours(values, s, e)
-            for k in sorted(subset)
-        ]
-        stats["cuts"] += len(new_rows)
-        if not new_rows and not fits:
-            new_rows.append(_nogood(model, tour))
-        if log:
-            print(
-                f"round {stats['rounds']}: bound {bound:g}, best reward {incumbent.reward:g}, "
-                f"{stats['cuts']} cuts"
-            )
-        if not new_rows:
-            return ("optimal" if _proven(bound, incumbent.reward) else "feasible"), bound, stats
-        solver.add_constraints(new_rows)
+    @functools.cache
+    def cache_of(visited: frozenset[int]) -> list[int]:
+        return cache_for_tour(catalogue, sorted(visited))
+
+    def reward(tour: Sequence[int]) -> float:
+        return catalogue.reward(tour, cache_of(frozenset(tour)))
+
+    def start_values(tour: Sequence[int]) -> list[tuple[Any, float]]:
+        """The MIP start's cache: the tour's best."""
+        visited, on_board = set(tour), set(cache_of(frozenset(tour)))
+        values = [(model.cached[f], float(f in on_board)) for f in model.F]
+        for i, f in model.SERVED:
+            values.append((model.served[i, f], float(i in visited and f in on_board)))
+        return values
+
+    outcome = solve_model_by_cuts(
+        model,
+        time_limit=None if deadline is None else max(0.0, deadline - time.perf_counter()),
+        seed=seed,
+        start_tour=incumbent.tour,
+        objective_of=reward,
+        start_values=start_values,
+        bound=_trivial_bound(model),
+        cuts_per_subtour="all",
+        warm_start=warm_start,
+        verbose=log,
+    )
+    if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
+        raise RuntimeError("HiGHS found the joint model infeasible")
+    incumbent.offer(outcome["tour"])  # within the budget: the loop checked it
+    return outcome["status"], outcome["bound"], outcome["stats"]
 
 
 class _Incumbent:
@@ -291,59 +277,6 @@ class _Incumbent:
         if reward > self.reward:
             self.tour, self.cache, self.reward = list(tour), cache, reward
         return True
-
-
-def _persistent_highs(model: pyo.ConcreteModel, *, seed: int, log: bool, warm_start: bool):
-    from pyomo.contrib.appsi.solvers import Highs
-
-    from cachetraj.solve.highs_loop import HIGHS_OPTIONS
-
-    solver = Highs()
-    solver.config.load_solution = False
-    solver.config.stream_solver = log
-    solver.config.warmstart = warm_start
-    solver.config.mip_gap = 0.0
-    solver.highs_options = {**HIGHS_OPTIONS, "random_seed": seed}
-    # new rows are handed over explicitly, so the model is not rescanned every round
-    for flag in (
-        "check_for_new_or_removed_constraints",
-        "check_for_new_or_removed_vars",
-        "check_for_new_or_removed_params",
-        "check_for_new_objective",
-        "update_constraints",
-        "update_vars",
-        "update_params",
-        "update_named_expressions",
-        "update_objective",
-    ):
-        setattr(solver.update_config, flag, False)
-    solver.set_instance(model)
-    return solver
-
-
-def _set_start(model: pyo.ConcreteModel, tour: Sequence[int], cache: Sequence[int]) -> None:
-    """Give the variables the values of the pair (read by HiGHS as a MIP start)."""
-    used = set(zip(tour, tour[1:], strict=False))
-    for arc in model.A:
-        model.x[arc].set_value(1.0 if arc in used else 0.0)
-    visited = set(tour)
-    for i in model.N:
-        if not model.y[i].fixed:
-            model.y[i].set_value(1.0 if i in visited else 0.0)
-    on_board = set(cache)
-    for f in model.F:
-        model.cached[f].set_value(1.0 if f in on_board else 0.0)
-    for i, f in model.SERVED:
-        model.served[i, f].set_value(1.0 if i in visited and f in on_board else 0.0)
-
-
-def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
-    """Cut off exactly the arcs of ``tour``: HiGHS accepted it within its tolerances but it
-    overruns the budget in exact arithmetic (valid: any tour with these arcs is as long)."""
-    if not hasattr(model, "budget_nogoods"):
-        model.budget_nogoods = pyo.ConstraintList()
-    arcs = list(zip(tour, tour[1:], strict=False))
-    return model.budget_nogoods.add(sum(model.x[a] for a in arcs) <= len(arcs) - 1)
 
 
 #: exact engines: name -> function(model, incumbent, *, deadline, seed, warm_start, log).

@@ -1,20 +1,25 @@
 """The paper's exact method: solve without subtour constraints, cut the subtours off, repeat.
 
-Each round solves the UTD model (:func:`~cachetraj.models.utd.build_utd_model`) with the
-cuts found so far on HiGHS, through Pyomo's persistent appsi interface so that only the new
-rows are sent; the subtours of the integer solution
+Each round solves the model with the cuts found so far on HiGHS, through Pyomo's persistent
+appsi interface so that only the new rows are sent; the subtours of the integer solution
 (:func:`~cachetraj.solve.separation.integer_subtours`) get subtour cuts, until the solution
 is one tour. HiGHS offers no lazy-constraint callback, so every round restarts its
 branch-and-bound (see ``shared/PEERS.md``). Two additions keep that affordable, both exact:
 the best tour seen is passed on as a MIP start, and by default the LP relaxation's
 fractional subtours are cut once, before the first round.
+
+:func:`solve_model_by_cuts` runs the loop on any model built on
+:func:`~cachetraj.models.utd.build_utd_model` (the joint caching model too), as
+:func:`cachetraj.solve.branch_and_cut.solve_model` does for branch-and-cut;
+:func:`solve_highs_loop` is the UTD method on top of it.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Sequence
-from typing import Literal
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, Literal
 
 import numpy as np
 import pyomo.environ as pyo
@@ -39,50 +44,7 @@ HIGHS_OPTIONS = {
     "primal_feasibility_tolerance": 1e-9,
 }
 
-_PROVEN = 1e-6  # relative score-to-bound distance accepted as a proof of optimality
-
-
-class _Incumbent:
-    """The best feasible tour seen, with its exactly recomputed score."""
-
-    def __init__(self, instance: Instance, tour: Sequence[int]):
-        self.instance = instance
-        self.tour = list(tour)
-        self.score = self.score_of(tour)
-
-    def score_of(self, tour: Sequence[int]) -> float:
-        return float(self.instance.scores[sorted(set(tour))].sum())
-
-    def offer(self, tour: Sequence[int]) -> bool:
-        """Keep ``tour`` if it fits the budget and beats the incumbent; say if it fits."""
-        times = self.instance.times
-        if float(times[tour[:-1], tour[1:]].sum()) > self.instance.budget + BUDGET_TOL:
-            return False
-        score = self.score_of(tour)
-        if score > self.score:
-            self.tour, self.score = list(tour), score
-        return True
-
-
-def _set_start(model: pyo.ConcreteModel, tour: Sequence[int]) -> None:
-    """Give the variables the values of ``tour`` (read by HiGHS as a MIP start)."""
-    used = set(zip(tour, tour[1:], strict=False))
-    for arc in model.A:
-        model.x[arc].set_value(1.0 if arc in used else 0.0)
-    visited = set(tour)
-    for i in model.N:
-        if not model.y[i].fixed:
-            model.y[i].set_value(1.0 if i in visited else 0.0)
-
-
-def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
-    """Cut off exactly the arcs of ``tour``, a tour HiGHS accepted within its tolerances
-    that overruns the budget in exact arithmetic (valid: any solution containing these
-    arcs is at least as long)."""
-    if not hasattr(model, "budget_nogoods"):
-        model.budget_nogoods = pyo.ConstraintList()
-    arcs = list(zip(tour, tour[1:], strict=False))
-    return model.budget_nogoods.add(sum(model.x[a] for a in arcs) <= len(arcs) - 1)
+_PROVEN = 1e-6  # relative objective-to-bound distance accepted as a proof of optimality
 
 
 def solve_highs_loop(
@@ -131,45 +93,229 @@ def solve_highs_loop(
         ``optimal`` when the last round's solution is a single tour; ``time_limit`` with the
         best feasible tour seen (the start's part of each round's solution, or the greedy's),
         the least upper bound proven and the gap; ``infeasible`` for a path whose
-        shortest start-to-end trip exceeds the budget. ``stats``: ``rounds`` (integer solves),
-        ``cuts`` (their subtour cuts), ``nogoods`` (tours cut off for overrunning the
-        budget by round-off), ``highs_s`` (time in those solves), ``build_s`` (greedy and
-        model), and with ``root_cuts`` ``root_rounds``, ``root_cuts``, ``root_s``.
+        shortest start-to-end trip exceeds the budget. ``stats``: those of
+        :func:`solve_model_by_cuts` and ``build_s`` (greedy and model).
     """
     began = time.perf_counter()
-    deadline = None if time_limit is None else began + time_limit
-    s, e = instance.start, instance.end
     if cuts_per_subtour not in ("one", "all"):
         raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
     first = greedy_tour(instance)  # None only if no tour fits at all
     if first is None:
         return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began)
-
-    incumbent = _Incumbent(instance, first)
     model = build_utd_model(instance)
     build_s = time.perf_counter() - began
-    bound = float(instance.scores[reachable(instance)].sum())
-    stats = {"rounds": 0, "cuts": 0, "nogoods": 0, "highs_s": 0.0, "build_s": build_s}
+    outcome = solve_model_by_cuts(
+        model,
+        time_limit=None if time_limit is None else max(0.0, time_limit - build_s),
+        seed=seed,
+        start_tour=first,
+        bound=float(instance.scores[reachable(instance)].sum()),
+        mip_gap=mip_gap,
+        cuts_per_subtour=cuts_per_subtour,
+        warm_start=warm_start,
+        root_cuts=root_cuts,
+        verbose=log,
+    )
+    stats = {**outcome["stats"], "build_s": build_s}
+    if outcome["status"] == "infeasible":
+        return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began, stats=stats)
+    return Result.from_indices(
+        instance,
+        outcome["tour"],
+        method=METHOD,
+        status=outcome["status"],
+        score=outcome["objective"],
+        bound=outcome["bound"],
+        runtime_s=time.perf_counter() - began,
+        stats=stats,
+    )
 
-    def finish(status: str) -> Result:
-        return Result.from_indices(
-            instance,
-            incumbent.tour,
-            method=METHOD,
-            status=status,
-            score=incumbent.score,
-            bound=incumbent.score if status == "optimal" else max(bound, incumbent.score),
-            runtime_s=time.perf_counter() - began,
-            stats=stats,
-        )
+
+def solve_model_by_cuts(
+    model: pyo.ConcreteModel,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    start_tour: Sequence[int] | None = None,
+    objective_of: Callable[[Sequence[int]], float] | None = None,
+    start_values: Callable[[Sequence[int]], Iterable[tuple[Any, float]]] | None = None,
+    bound: float = math.inf,
+    mip_gap: float = 0.0,
+    cuts_per_subtour: Literal["one", "all"] = "one",
+    warm_start: bool = True,
+    root_cuts: bool = True,
+    verbose: bool = False,
+) -> dict[str, Any]:
+    """Solve a UTD-structured Pyomo model by the lazy subtour-cut loop on HiGHS.
+
+    Parameters
+    ----------
+    model
+        A model with the components of :func:`~cachetraj.models.utd.build_utd_model`
+        (``x``, ``y``, ``A``, ``arcs_out``, ``start``, ``end``, ``subtour_cuts``,
+        ``instance``); it may add variables, constraints and its own active objective
+        (maximised). Cuts are added to it.
+    time_limit
+        Seconds for the loop (``None``: no limit).
+    seed
+        HiGHS's random seed.
+    start_tour
+        A tour within the budget (instance indices): the first incumbent, and with
+        ``warm_start`` the first MIP start.
+    objective_of
+        The objective value of a tour, computed exactly (default: the UTD score, the sum
+        of the scores of its distinct locations). Every tour of a round is offered as an
+        incumbent with this value.
+    start_values
+        ``(variable, value)`` pairs of variables other than ``x`` and ``y`` that complete a
+        tour into a MIP start (e.g. the caching model's best cache for it); default: none.
+    bound
+        An upper bound on the optimum known beforehand (e.g. every reachable score).
+    mip_gap, cuts_per_subtour, warm_start, root_cuts
+        As for :func:`solve_highs_loop`; ``"one"`` cuts at the node of highest instance
+        score.
+    verbose
+        Print HiGHS's log and a line per round.
+
+    Returns
+    -------
+    dict
+        ``status`` (``optimal``: proven; ``feasible``: the last round's solution is one tour
+        but does not meet the bound, with ``mip_gap`` above 0; ``time_limit``;
+        ``infeasible``: HiGHS found no solution of the model), ``tour`` (the best tour seen
+        within the budget, or ``None``), ``objective`` (its value by ``objective_of``,
+        or ``None``), ``bound`` (the least upper bound proven, at least ``objective``;
+        ``None`` if none) and ``stats``: ``rounds`` (integer solves), ``cuts`` (their
+        subtour cuts), ``nogoods`` (tours cut off for overrunning the budget by
+        round-off), ``highs_s`` (time in those solves), and with ``root_cuts``
+        ``root_rounds``, ``root_cuts``, ``root_s``.
+    """
+    began = time.perf_counter()
+    deadline = None if time_limit is None else began + time_limit
+    if cuts_per_subtour not in ("one", "all"):
+        raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
+    instance = model.instance
+    best = _Incumbent(instance, objective_of or _score_of(instance), start_tour)
+    stats = {"rounds": 0, "cuts": 0, "nogoods": 0, "highs_s": 0.0}
+
+    def finish(status: str) -> dict[str, Any]:
+        if status == "optimal":
+            final = best.value
+        elif best.tour is None:
+            final = None if math.isinf(bound) else bound
+        else:
+            final = max(bound, best.value)
+        return {
+            "status": status,
+            "tour": best.tour,
+            "objective": best.value if best.tour is not None else None,
+            "bound": final,
+            "stats": stats,
+        }
 
     def proven() -> bool:
-        return bound - incumbent.score <= _PROVEN * max(1.0, abs(incumbent.score))
+        return best.tour is not None and bound - best.value <= _PROVEN * max(1.0, abs(best.value))
 
-    # nothing in reach (no arcs), or the greedy's tour visits every location in reach
-    if len(model.A) == 0 or proven():
+    if len(model.A) == 0:  # nothing in reach: the empty closed tour is the only tour
+        if model.start == model.end:
+            best.offer([model.start, model.end])
+        return finish("optimal" if best.tour is not None else "infeasible")
+    if proven():  # the start tour visits every location in reach
         return finish("optimal")
 
+    solver = _persistent_highs(
+        model, seed=seed, mip_gap=mip_gap, warm_start=warm_start, log=verbose
+    )
+    arcs = list(model.A)
+    arc_vars = [model.x[a] for a in arcs]
+    if root_cuts:
+        bound = min(bound, _root_cuts(solver, model, deadline, stats))
+
+    while True:
+        if proven():  # a tour met the bound: no round is needed to prove it
+            return finish("optimal")
+        if deadline is not None:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                return finish("time_limit")
+            solver.config.time_limit = remaining
+        if warm_start and best.tour is not None:
+            _set_start(model, best.tour, start_values)
+        tick = time.perf_counter()
+        results = solver.solve(model)
+        stats["highs_s"] += time.perf_counter() - tick
+        stats["rounds"] += 1
+        condition = results.termination_condition
+        if condition == TerminationCondition.infeasible:
+            return finish("infeasible")
+        if condition not in (TerminationCondition.optimal, TerminationCondition.maxTimeLimit):
+            raise RuntimeError(f"HiGHS stopped with {condition} in round {stats['rounds']}")
+        if results.best_objective_bound is not None:
+            # a relaxation of the true problem: its bound holds for the true optimum
+            bound = min(bound, results.best_objective_bound)
+        if results.best_feasible_objective is None:
+            return finish("time_limit")
+        primals = solver.get_primals(vars_to_load=arc_vars)
+        values = {a: primals[v] for a, v in zip(arcs, arc_vars, strict=True)}
+        tour = tour_from_values(model, values)
+        fits = best.offer(tour)
+        subtours = integer_subtours(values, model.start, model.end)
+        if condition == TerminationCondition.maxTimeLimit:
+            return finish("time_limit")
+        new_rows = []
+        for subset in subtours:
+            targets = subset if cuts_per_subtour == "all" else [_best_node(instance, subset)]
+            new_rows.extend(add_subtour_cut(model, subset, k) for k in sorted(targets))
+        stats["cuts"] += len(new_rows)
+        if not subtours and not fits:
+            new_rows.append(_nogood(model, tour))
+            stats["nogoods"] += 1
+        if verbose:
+            print(
+                f"round {stats['rounds']}: bound {bound:g}, best tour {best.value:g}, "
+                f"{len(subtours)} subtours, {stats['cuts']} cuts"
+            )
+        if not new_rows:
+            return finish("optimal" if proven() else "feasible")
+        solver.add_constraints(new_rows)
+
+
+class _Incumbent:
+    """The best tour seen within the budget and its exact objective value."""
+
+    def __init__(
+        self,
+        instance: Instance,
+        objective_of: Callable[[Sequence[int]], float],
+        tour: Sequence[int] | None,
+    ):
+        self.instance = instance
+        self.objective_of = objective_of
+        self.tour = None if tour is None else list(tour)
+        self.value = -math.inf if tour is None else objective_of(tour)
+
+    def offer(self, tour: Sequence[int]) -> bool:
+        """Keep ``tour`` if it fits the budget and beats the incumbent; say if it fits."""
+        times = self.instance.times
+        if float(times[tour[:-1], tour[1:]].sum()) > self.instance.budget + BUDGET_TOL:
+            return False
+        value = self.objective_of(tour)
+        if self.tour is None or value > self.value:
+            self.tour, self.value = list(tour), value
+        return True
+
+
+def _score_of(instance: Instance) -> Callable[[Sequence[int]], float]:
+    def score(tour: Sequence[int]) -> float:
+        return float(instance.scores[sorted(set(tour))].sum())
+
+    return score
+
+
+def _persistent_highs(
+    model: pyo.ConcreteModel, *, seed: int, mip_gap: float, warm_start: bool, log: bool
+) -> Highs:
+    """A persistent HiGHS holding ``model``, told of new rows explicitly."""
     solver = Highs()
     solver.config.load_solution = False
     solver.config.stream_solver = log
@@ -190,58 +336,35 @@ def solve_highs_loop(
     ):
         setattr(solver.update_config, flag, False)
     solver.set_instance(model)
-    arcs = list(model.A)
-    arc_vars = [model.x[a] for a in arcs]
-    if root_cuts:
-        bound = min(bound, _root_cuts(solver, model, deadline, stats))
+    return solver
 
-    while True:
-        if proven():  # a tour met the bound: no round is needed to prove it
-            return finish("optimal")
-        if deadline is not None:
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0:
-                return finish("time_limit")
-            solver.config.time_limit = remaining
-        if warm_start:
-            _set_start(model, incumbent.tour)
-        tick = time.perf_counter()
-        results = solver.solve(model)
-        stats["highs_s"] += time.perf_counter() - tick
-        stats["rounds"] += 1
-        condition = results.termination_condition
-        if condition == TerminationCondition.infeasible:
-            return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began, stats=stats)
-        if condition not in (TerminationCondition.optimal, TerminationCondition.maxTimeLimit):
-            raise RuntimeError(f"HiGHS stopped with {condition} in round {stats['rounds']}")
-        if results.best_objective_bound is not None:
-            # a relaxation of the true problem: its bound holds for the true optimum
-            bound = min(bound, results.best_objective_bound)
-        if results.best_feasible_objective is None:
-            return finish("time_limit")
-        primals = solver.get_primals(vars_to_load=arc_vars)
-        values = {a: primals[v] for a, v in zip(arcs, arc_vars, strict=True)}
-        tour = tour_from_values(model, values)
-        fits = incumbent.offer(tour)
-        subtours = integer_subtours(values, s, e)
-        if condition == TerminationCondition.maxTimeLimit:
-            return finish("time_limit")
-        new_rows = []
-        for subset in subtours:
-            targets = subset if cuts_per_subtour == "all" else [_best_node(instance, subset)]
-            new_rows.extend(add_subtour_cut(model, subset, k) for k in sorted(targets))
-        stats["cuts"] += len(new_rows)
-        if not subtours and not fits:
-            new_rows.append(_nogood(model, tour))
-            stats["nogoods"] += 1
-        if log:
-            print(
-                f"round {stats['rounds']}: bound {bound:g}, best tour {incumbent.score:g}, "
-                f"{len(subtours)} subtours, {stats['cuts']} cuts"
-            )
-        if not new_rows:
-            return finish("optimal" if proven() else "feasible")
-        solver.add_constraints(new_rows)
+
+def _set_start(
+    model: pyo.ConcreteModel,
+    tour: Sequence[int],
+    start_values: Callable[[Sequence[int]], Iterable[tuple[Any, float]]] | None,
+) -> None:
+    """Give the variables the values of ``tour`` (read by HiGHS as a MIP start)."""
+    used = set(zip(tour, tour[1:], strict=False))
+    for arc in model.A:
+        model.x[arc].set_value(1.0 if arc in used else 0.0)
+    visited = set(tour)
+    for i in model.N:
+        if not model.y[i].fixed:
+            model.y[i].set_value(1.0 if i in visited else 0.0)
+    if start_values is not None:
+        for var, value in start_values(tour):
+            var.set_value(value)
+
+
+def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
+    """Cut off exactly the arcs of ``tour``, a tour HiGHS accepted within its tolerances
+    that overruns the budget in exact arithmetic (valid: any solution containing these
+    arcs is at least as long)."""
+    if not hasattr(model, "budget_nogoods"):
+        model.budget_nogoods = pyo.ConstraintList()
+    arcs = list(zip(tour, tour[1:], strict=False))
+    return model.budget_nogoods.add(sum(model.x[a] for a in arcs) <= len(arcs) - 1)
 
 
 def _root_cuts(
