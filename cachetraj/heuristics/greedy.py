@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.paths import path_to, shortest_paths
 from cachetraj.result import Result
 
 
@@ -108,23 +109,10 @@ def shortest_start(instance: Instance) -> list[int] | None:
     times = instance.times
     if times[start, end] <= limit:
         return [start, end]
-    distance = np.full(instance.n, np.inf)
-    parent = np.full(instance.n, -1)
-    distance[start] = 0.0
-    done = np.zeros(instance.n, dtype=bool)
-    while not done[end]:
-        here = int(np.argmin(np.where(done, np.inf, distance)))
-        if not np.isfinite(distance[here]) or distance[here] > limit:
-            return None
-        done[here] = True
-        through = distance[here] + times[here]
-        better = ~done & (through < distance)
-        distance[better] = through[better]
-        parent[better] = here
-    path = [end]
-    while path[-1] != start:
-        path.append(int(parent[path[-1]]))
-    return path[::-1]
+    distance, parent = shortest_paths(times, start)
+    if not distance[end] <= limit:
+        return None
+    return path_to(parent, start, end)
 
 
 def _added_time(times: np.ndarray, candidates: np.ndarray, a: int, b: int) -> np.ndarray:

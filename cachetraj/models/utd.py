@@ -28,29 +28,13 @@ import numpy as np
 import pyomo.environ as pyo
 
 from cachetraj.instance import BUDGET_TOL, Instance
-
-
-def shortest_times(times: np.ndarray, source: int) -> np.ndarray:
-    """Shortest travel times from ``source`` to every location (dense Dijkstra).
-
-    They differ from ``times[source]`` where the times break the triangle inequality (an
-    explicit matrix), and only they give valid lower bounds on a tour's length.
-    """
-    dist = np.array(times[source], dtype=float)
-    dist[source] = 0.0
-    done = np.zeros(len(dist), dtype=bool)
-    done[source] = True
-    for _ in range(len(dist) - 1):
-        k = int(np.argmin(np.where(done, np.inf, dist)))
-        done[k] = True
-        dist = np.minimum(dist, dist[k] + times[k])
-    return dist
+from cachetraj.paths import shortest_paths
 
 
 def _detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
     """Shortest times from the start to each location and from each location to the end."""
     times = instance.times
-    return shortest_times(times, instance.start), shortest_times(times.T, instance.end)
+    return shortest_paths(times, instance.start)[0], shortest_paths(times.T, instance.end)[0]
 
 
 def reachable(instance: Instance) -> np.ndarray:
