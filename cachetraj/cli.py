@@ -150,38 +150,47 @@ def _load(path: Path) -> tuple[Any, Any, str]:
 
 def _solver(args: argparse.Namespace, catalogue: Any):
     """The solve to run, with the method (and engine) checked before any work starts."""
-    options: dict[str, Any] = {}
     if catalogue is not None:
         from cachetraj.caching import CACHING_METHODS, solve_caching
+        from cachetraj.caching.solve import ENGINES as CACHING_ENGINES
 
         _check_choice(args.method, CACHING_METHODS, "--method", "caching method")
-        if args.engine is not None:
-            raise InputError("caching methods take no engine", field="--engine")
+        options = _engine_option(args, CACHING_ENGINES)
 
         def solver(instance):
             return solve_caching(
-                instance, catalogue, method=args.method, time_limit=args.time_limit, seed=args.seed
+                instance,
+                catalogue,
+                method=args.method,
+                time_limit=args.time_limit,
+                seed=args.seed,
+                **options,
             )
 
         return solver
 
     from cachetraj.methods import METHODS, solve
+    from cachetraj.solve.exact import ENGINES
 
     _check_choice(args.method, METHODS, "--method", "method")
-    if args.engine is not None:
-        if args.method != "exact":
-            raise InputError(
-                f"only the exact method takes an engine, not {args.method!r}", field="--engine"
-            )
-        from cachetraj.solve.exact import ENGINES
-
-        _check_choice(args.engine, ENGINES, "--engine", "exact engine")
-        options["engine"] = args.engine
+    options = _engine_option(args, ENGINES)
 
     def solver(instance):
         return solve(instance, args.method, time_limit=args.time_limit, seed=args.seed, **options)
 
     return solver
+
+
+def _engine_option(args: argparse.Namespace, engines: Any) -> dict[str, Any]:
+    """``{"engine": name}`` for ``--engine`` (none without it); only ``exact`` takes one."""
+    if args.engine is None:
+        return {}
+    if args.method != "exact":
+        raise InputError(
+            f"only the exact method takes an engine, not {args.method!r}", field="--engine"
+        )
+    _check_choice(args.engine, engines, "--engine", "exact engine")
+    return {"engine": args.engine}
 
 
 def _check_choice(value: str, choices: Any, field: str, what: str) -> None:

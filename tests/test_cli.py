@@ -151,6 +151,21 @@ def test_caching_scenario(capsys, tmp_path):
     assert status == 2 and "unknown caching method 'greedy-2opt'" in err
 
 
+def test_caching_exact_takes_an_engine(capsys, tmp_path):
+    caching = pytest.importorskip("cachetraj.caching.solve")
+    toml = TOML + "[caching]\ncapacity_fraction = 0.5\nzipf = { files = 4, seed = 2 }\n"
+    path = scenario(tmp_path, toml, CSV.replace("score", "demand"))
+    for engine in caching.ENGINES:
+        record = run_json(capsys, "solve", path, "--engine", engine, "--time-limit", "60")
+        assert record["method"] == f"exact/{engine}" and record["status"] == "optimal"
+        assert record["cache"]
+    status, out, err = run(capsys, "solve", path, "--method", "most-popular", "--engine", "scip")
+    assert status == 2 and out == ""
+    assert "--engine: only the exact method takes an engine, not 'most-popular'" in err
+    status, _, err = run(capsys, "solve", path, "--engine", "warp")
+    assert status == 2 and "--engine: unknown exact engine 'warp'" in err
+
+
 BAD_SCENARIOS = [
     (TOML.replace("[uav]", "[uav"), CSV, "TOML syntax error"),
     (TOML.replace("speed_kmh", "speed_kph"), CSV, "uav.speed_kph: unknown key"),
