@@ -153,8 +153,14 @@ def solve_exact(
         incumbent.offer([instance.index(location) for location in start.tour])
     model = build_caching_model(instance, catalogue)
     stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
-    status, bound, engine_stats = ENGINES[engine](
-        model, incumbent, deadline=deadline, seed=seed, warm_start=warm_start, log=log
+    status, bound, engine_stats = _solve_model(
+        engine,
+        model,
+        incumbent,
+        time_limit=None if deadline is None else max(0.0, deadline - time.perf_counter()),
+        seed=seed,
+        warm_start=warm_start,
+        log=log,
     )
     stats.update(engine_stats)
     return caching_result(
@@ -181,44 +187,37 @@ def _proven(bound: float, reward: float) -> bool:
     return bound - reward <= PROVEN * max(1.0, abs(reward))
 
 
-def _branch_and_cut(
+def _solve_model(
+    engine: str,
     model: pyo.ConcreteModel,
     incumbent: _Incumbent,
     *,
-    deadline: float | None,
+    time_limit: float | None,
     seed: int,
     warm_start: bool,
     log: bool,
 ) -> tuple[str, float, dict]:
-    from cachetraj.solve.branch_and_cut import solve_model
-
-    remaining = None if deadline is None else max(0.0, deadline - time.perf_counter())
-    outcome = solve_model(
-        model,
-        time_limit=remaining,
-        seed=seed,
-        start_tour=incumbent.tour if warm_start else None,
-        verbose=log,
-    )
-    stats = dict(outcome["stats"])
+    """Run an engine's model-level solve; give its tour to the incumbent; status and bound."""
+    solve_model, options = ENGINES[engine](model, incumbent, warm_start)
+    outcome = solve_model(model, time_limit=time_limit, seed=seed, verbose=log, **options)
     if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
-        raise RuntimeError("SCIP found the joint model infeasible")
+        raise RuntimeError(f"{engine} found the joint model infeasible")
     bound = _trivial_bound(model) if outcome["bound"] is None else outcome["bound"]
+    # SCIP's tour may overrun the budget within its tolerances (no proof then)
     fits = outcome["tour"] is None or incumbent.offer(outcome["tour"])
-    if outcome["status"] != "optimal":
+    stats = dict(outcome["stats"])
+    if outcome["status"] == "time_limit":
         return "time_limit", bound, stats
     return ("optimal" if fits and _proven(bound, incumbent.reward) else "feasible"), bound, stats
 
 
-def _highs_loop(
-    model: pyo.ConcreteModel,
-    incumbent: _Incumbent,
-    *,
-    deadline: float | None,
-    seed: int,
-    warm_start: bool,
-    log: bool,
-) -> tuple[str, float, dict]:
+def _scip(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
+    from cachetraj.solve.branch_and_cut import solve_model
+
+    return solve_model, {"start_tour": incumbent.tour if warm_start else None}
+
+
+def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
     from cachetraj.solve.highs_loop import solve_model_by_cuts
 
     catalogue = model.catalogue
@@ -238,22 +237,14 @@ def _highs_loop(
             values.append((model.served[i, f], float(i in visited and f in on_board)))
         return values
 
-    outcome = solve_model_by_cuts(
-        model,
-        time_limit=None if deadline is None else max(0.0, deadline - time.perf_counter()),
-        seed=seed,
-        start_tour=incumbent.tour,
-        objective_of=reward,
-        start_values=start_values,
-        bound=_trivial_bound(model),
-        cuts_per_subtour="all",
-        warm_start=warm_start,
-        verbose=log,
-    )
-    if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
-        raise RuntimeError("HiGHS found the joint model infeasible")
-    incumbent.offer(outcome["tour"])  # within the budget: the loop checked it
-    return outcome["status"], outcome["bound"], outcome["stats"]
+    return solve_model_by_cuts, {
+        "start_tour": incumbent.tour,
+        "objective_of": reward,
+        "start_values": start_values,
+        "bound": _trivial_bound(model),
+        "cuts_per_subtour": "all",
+        "warm_start": warm_start,
+    }
 
 
 class _Incumbent:
@@ -279,9 +270,10 @@ class _Incumbent:
         return True
 
 
-#: exact engines: name -> function(model, incumbent, *, deadline, seed, warm_start, log).
-#: Each imports its solver on first use (SCIP, scipy and appsi take seconds to load).
-ENGINES = {"scip": _branch_and_cut, "highs-loop": _highs_loop}
+#: exact engines: name -> function(model, incumbent, warm_start) giving the engine's
+#: model-level solve and its options for the joint model. Each imports its solver on first
+#: use (SCIP, scipy and appsi take seconds to load).
+ENGINES = {"scip": _scip, "highs-loop": _highs_loop}
 
 CACHING_METHODS = {
     "exact": solve_exact,
