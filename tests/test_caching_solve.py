@@ -213,6 +213,16 @@ def test_path_infeasible():
         checked(instance, catalogue, result)
 
 
+def test_path_over_budget_directly_but_not_through_a_detour():
+    times = [[0, 1, 3], [1, 0, 1], [3, 1, 0]]  # 0 -> 2 takes 3, 0 -> 1 -> 2 takes 2
+    instance = Instance.from_matrix(times, [1, 1, 1], budget=2, end=2)
+    catalogue = Catalogue(("f",), [1.0], 1.0, instance.ids, [[0.5], [0.5], [0.5]], [1, 1, 1])
+    for engine in ("scip", "highs-loop"):
+        result = solve_caching(instance, catalogue, engine=engine)
+        assert result.status == "optimal" and result.tour == (0, 1, 2)
+        assert checked(instance, catalogue, result) == pytest.approx(1.5)
+
+
 def test_model_is_built_on_utd(medium):
     instance, catalogue = medium
     model = build_caching_model(instance, catalogue)

@@ -40,6 +40,7 @@ from cachetraj.caching.heuristics import (
     most_popular,
 )
 from cachetraj.caching.model import build_caching_model, check_alignment
+from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import reachable
 from cachetraj.result import Result
@@ -135,11 +136,11 @@ def solve_exact(
     method = f"exact/{engine}"
     check_alignment(instance, catalogue)
     deadline = None if time_limit is None else began + time_limit
-    s, e = instance.start, instance.end
-    if not instance.closed and instance.times[s, e] > instance.budget + BUDGET_TOL:
+    first = shortest_start(instance)  # a detour may fit where the direct hop does not
+    if first is None:
         return Result.infeasible(method, runtime_s=time.perf_counter() - began)
 
-    incumbent = _Incumbent(instance, catalogue)
+    incumbent = _Incumbent(instance, catalogue, first)
     if warm_start:
         share = None if time_limit is None else 0.1 * time_limit
         start = alternating(
@@ -250,9 +251,9 @@ def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: boo
 class _Incumbent:
     """The best feasible (tour, cache) seen; the cache is always the tour's best."""
 
-    def __init__(self, instance: Instance, catalogue: Catalogue):
+    def __init__(self, instance: Instance, catalogue: Catalogue, tour: Sequence[int]):
         self.instance, self.catalogue = instance, catalogue
-        self.tour: list[int] = [instance.start, instance.end]
+        self.tour = list(tour)
         self.cache = cache_for_tour(catalogue, self.tour)
         self.reward = catalogue.reward(self.tour, self.cache)
 
