@@ -7,8 +7,9 @@ the OPLib instance kroA150-gen3-50 (optimum 5039). Each engine gets its own time
 (``--loop-cap``, ``--scip-cap``); a capped loop run reports its bound and gap.
 
 Per run: engine, status, score, bound, gap, time, nodes (SCIP) or rounds (loop), cuts.
-Printed: one row per D_max with both engines' solved counts and mean times, and the ratio
-loop time / SCIP time (a lower bound where the loop hit its cap, marked ``>``). With
+Printed: one row per D_max with each engine's solved count and mean time, and the ratio
+loop time / SCIP time (a lower bound where the loop hit its cap, marked ``>``); a last row
+totals every run. With
 ``--ablation`` the SCIP engine also runs with one ingredient switched off at a time (start
 incumbent, visit-all shortcut, fractional separation) or the 2-cycle rows switched on.
 
@@ -66,6 +67,7 @@ def run(problem, label: str, engine: str, options: dict, cap: float, **fields) -
 
 
 def summarise(rows: list[dict], labels: list[str]) -> None:
+    """Print solved counts and mean times per instance family and D_max, and the totals."""
     by_case: dict[tuple, dict[str, dict]] = defaultdict(dict)
     for row in rows:
         by_case[(row["instance"], row["budget"])][row["engine"]] = row
@@ -90,6 +92,18 @@ def summarise(rows: list[dict], labels: list[str]) -> None:
             ratio = means["highs-loop"] / max(1e-9, means["scip"])
             line += f"{('>' if capped else '') + f'{ratio:.1f}':>11}"
         print(line)
+    line = f"{'all':<18}{'':>6}"
+    totals = {}
+    for label in labels:
+        runs = [row for row in rows if row["engine"] == label]
+        proven = sum(r["status"] == "optimal" for r in runs)
+        totals[label] = sum(r["time_s"] for r in runs)
+        line += f"{f'{proven}/{len(runs)} {totals[label] / max(1, len(runs)):8.2f}':>{width}}"
+    if both:
+        capped = any(r["status"] != "optimal" for r in rows if r["engine"] == "highs-loop")
+        ratio = totals["highs-loop"] / max(1e-9, totals["scip"])
+        line += f"{('>' if capped else '') + f'{ratio:.1f}':>11}"
+    print(line)
 
 
 def main() -> None:
