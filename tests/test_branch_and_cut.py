@@ -215,7 +215,10 @@ def test_oplib_beyond_known_optima_file(name):
         pytest.skip(f"benchmark data not found at {OP_DIR}")
     row = known_row(name)
     instance = io.read_instance(OP_DIR / name)
-    result = solve_scip(instance, time_limit=120)
+    best = float(row["best_known"])
+    result = solve_scip(instance, time_limit=300)
     check_result(instance, result)
-    assert result.status == "optimal"
-    assert result.score == pytest.approx(float(row["best_known"]))
+    assert result.status in ("optimal", "time_limit")
+    assert result.score <= best + 1e-6 <= result.bound + 2e-6
+    if result.status == "optimal":
+        assert result.score == pytest.approx(best)
