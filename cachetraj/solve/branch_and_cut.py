@@ -355,6 +355,10 @@ def _set_parameters(scip, translation: Translation, time_limit: float | None, se
     scip.setIntParam("separating/gomory/freq", -1)
     scip.setIntParam("separating/aggregation/freq", -1)
     scip.setIntParam("presolving/maxrestarts", 0)
+    # With a heuristic tour as start these heuristics found nothing in our runs, and on
+    # kroA150 (22 350 arcs) they took 12 of SCIP's 30 s.
+    for heuristic in ("farkasdiving", "randrounding", "shifting"):
+        scip.setIntParam(f"heuristics/{heuristic}/freq", -1)
     if time_limit is not None:
         scip.setRealParam("limits/time", max(0.0, time_limit))
 
