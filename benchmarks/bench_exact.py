@@ -29,7 +29,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from cachetraj import check_result, paper_instance
-from cachetraj.solve.exact import solve_exact
+from cachetraj.solvers.exact import solve_exact
 
 OPLIB = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "op" / "oplib"
 KROA = OPLIB / "instances" / "gen3" / "kroA150-gen3-50.oplib"

@@ -86,7 +86,7 @@ def pyvrp_solve(instance: Instance, time_limit: float, seed: int):
 
 def exact_engine() -> str:
     """The fastest exact engine present."""
-    from cachetraj.solve.exact import ENGINES
+    from cachetraj.solvers.exact import ENGINES
 
     return "scip" if "scip" in ENGINES else "highs-loop"
 

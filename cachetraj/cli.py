@@ -170,7 +170,7 @@ def _solver(args: argparse.Namespace, catalogue: Any):
         return solver
 
     from cachetraj.methods import METHODS, solve
-    from cachetraj.solve.exact import ENGINES
+    from cachetraj.solvers.exact import ENGINES
 
     _check_choice(args.method, METHODS, "--method", "method")
     options = _engine_option(args, ENGINES)

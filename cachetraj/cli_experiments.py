@@ -187,7 +187,7 @@ def _execute(sweep, out: Path, args: argparse.Namespace):
 
 def _engine(engine: str | None) -> str | None:
     """The exact engine to use: the one asked for, else the fastest registered one."""
-    from cachetraj.solve.exact import ENGINES
+    from cachetraj.solvers.exact import ENGINES
 
     if engine is None:
         return FASTEST_ENGINE if FASTEST_ENGINE in ENGINES else None

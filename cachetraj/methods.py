@@ -14,9 +14,9 @@ from cachetraj.result import Result
 
 #: method name -> "module:function"
 METHODS: dict[str, str] = {
-    "exact": "cachetraj.solve.exact:solve_exact",
-    "highs-loop": "cachetraj.solve.highs_loop:solve_highs_loop",
-    "brute-force": "cachetraj.solve.enumerate:solve_brute_force",
+    "exact": "cachetraj.solvers.exact:solve_exact",
+    "highs-loop": "cachetraj.solvers.highs_loop:solve_highs_loop",
+    "brute-force": "cachetraj.solvers.enumerate:solve_brute_force",
     "greedy": "cachetraj.heuristics.greedy:greedy",
     "greedy-added": "cachetraj.heuristics.greedy:greedy_added",
     "greedy-2opt": "cachetraj.heuristics.local_search:greedy_2opt",

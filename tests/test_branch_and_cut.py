@@ -17,12 +17,12 @@ from hypothesis import given, settings
 
 from cachetraj import Instance, check, check_result, paper_instance
 from cachetraj.models import build_utd_model
-from cachetraj.solve.branch_and_cut import solve_model, solve_scip, visit_all_tour
-from cachetraj.solve.exact import ENGINES, solve_exact
-from cachetraj.solve.fractional import fractional_subtours
-from cachetraj.solve.translate import translate
+from cachetraj.solvers.branch_and_cut import solve_model, solve_scip, visit_all_tour
+from cachetraj.solvers.exact import ENGINES, solve_exact
+from cachetraj.solvers.fractional import fractional_subtours
+from cachetraj.solvers.translate import translate
 
-enumerate_ = pytest.importorskip("cachetraj.solve.enumerate")
+enumerate_ = pytest.importorskip("cachetraj.solvers.enumerate")
 
 #: the default engine, and SCIP searching on its own (no shortcut, no start; 2-cycle rows)
 CONFIGS = {

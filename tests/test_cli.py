@@ -98,7 +98,7 @@ def test_benchmark_files(capsys, greedy, relative):
 
 
 def test_exact_with_engine(capsys, tmp_path):
-    exact = pytest.importorskip("cachetraj.solve.exact")
+    exact = pytest.importorskip("cachetraj.solvers.exact")
     engine = next(iter(exact.ENGINES))
     path = scenario(tmp_path)
     record = run_json(capsys, "solve", path, "--engine", engine, "--time-limit", "60")

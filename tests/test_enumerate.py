@@ -9,7 +9,7 @@ from conftest import tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import BUDGET_TOL, Instance, check_result, solve
-from cachetraj.solve.enumerate import MAX_OPTIONAL, solve_brute_force
+from cachetraj.solvers.enumerate import MAX_OPTIONAL, solve_brute_force
 
 
 def permutation_optimum(instance: Instance) -> float | None:

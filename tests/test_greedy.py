@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from cachetraj import Instance, check_result
 from cachetraj.heuristics.greedy import greedy, greedy_added, greedy_tour
 from cachetraj.methods import solve
-from cachetraj.solve.enumerate import solve_brute_force
+from cachetraj.solvers.enumerate import solve_brute_force
 
 
 def _line_example() -> Instance:

@@ -14,7 +14,7 @@ from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.local_search import improve
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.methods import solve
-from cachetraj.solve.enumerate import solve_brute_force
+from cachetraj.solvers.enumerate import solve_brute_force
 
 LOCAL = ("greedy-2opt", "heuristic")
 

@@ -9,10 +9,10 @@ from conftest import tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import Instance, build_utd_model, check, check_result, solve
-from cachetraj.solve import highs_loop
-from cachetraj.solve.enumerate import solve_brute_force
-from cachetraj.solve.exact import ENGINES, solve_exact
-from cachetraj.solve.highs_loop import solve_highs_loop, solve_model_by_cuts
+from cachetraj.solvers import highs_loop
+from cachetraj.solvers.enumerate import solve_brute_force
+from cachetraj.solvers.exact import ENGINES, solve_exact
+from cachetraj.solvers.highs_loop import solve_highs_loop, solve_model_by_cuts
 
 #: the default loop, and the paper's plain one (integer subtours only, no MIP start)
 CONFIGS = {"default": {}, "plain": {"root_cuts": False, "warm_start": False}}

@@ -2,7 +2,7 @@
 
 Every proven row of ``known_values.csv`` for Tsiligirides (start != end, unrounded), Chao and
 the OPLib instances up to 76 nodes (closed tours, TSPLIB distances, depot score counted) is
-a test case per engine of :data:`cachetraj.solve.exact.ENGINES`. A finished (optimal) solve
+a test case per engine of :data:`cachetraj.solvers.exact.ENGINES`. A finished (optimal) solve
 must equal the known optimum; a solve stopped by its time limit must hold a tour no better
 and a bound no lower. The rows in ``FAST`` (measured at about 2 s or less each with the
 HiGHS loop) run by default, the others are marked slow.
@@ -17,7 +17,7 @@ from conftest import OP_DIR
 
 from cachetraj import METHODS, check_result, solve
 from cachetraj.io import read_instance
-from cachetraj.solve.exact import ENGINES, solve_exact
+from cachetraj.solvers.exact import ENGINES, solve_exact
 
 _FAST_TSILIGIRIDES = {
     1: ("05", "10", "15", "70", "73", "75", "80", "85"),

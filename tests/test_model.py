@@ -8,7 +8,7 @@ from pyomo.opt import TerminationCondition
 
 from cachetraj import Instance, add_subtour_cut, build_utd_model, solve
 from cachetraj.models.utd import reachable, tour_from_values
-from cachetraj.solve.separation import integer_subtours
+from cachetraj.solvers.separation import integer_subtours
 
 
 def appsi_highs():

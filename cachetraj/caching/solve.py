@@ -4,10 +4,10 @@
 project's subtour-cut engines, unchanged:
 
 ``scip`` (default)
-    Branch-and-cut, :func:`cachetraj.solve.branch_and_cut.solve_model`: subtour cuts
+    Branch-and-cut, :func:`cachetraj.solvers.branch_and_cut.solve_model`: subtour cuts
     separated at fractional points in every node.
 ``highs-loop``
-    The paper's loop on HiGHS, :func:`cachetraj.solve.highs_loop.solve_model_by_cuts` (the
+    The paper's loop on HiGHS, :func:`cachetraj.solvers.highs_loop.solve_model_by_cuts` (the
     UTD method's loop, with a cut per node of each subtour): solve, cut the integer
     solution's subtours off, solve again, until one tour.
     Every round restarts branch-and-bound; on the joint model this is far slower than
@@ -28,9 +28,6 @@ from typing import Any
 
 import pyomo.environ as pyo
 
-# Load the subpackage while cachetraj/__init__ runs (it imports this module first): imported
-# for the first time later, it would replace the function cachetraj.solve bound there.
-import cachetraj.solve  # noqa: F401
 from cachetraj.caching.catalogue import Catalogue
 from cachetraj.caching.heuristics import (
     alternating,
@@ -114,7 +111,7 @@ def solve_exact(
     seed
         The solver's random seed and the starting heuristic's.
     engine
-        ``scip`` (branch-and-cut, :func:`cachetraj.solve.branch_and_cut.solve_model`) or
+        ``scip`` (branch-and-cut, :func:`cachetraj.solvers.branch_and_cut.solve_model`) or
         ``highs-loop`` (the paper's solve-and-cut loop on HiGHS).
     warm_start
         Start from the alternating heuristic's pair (0.1 s per tour search, at most a tenth
@@ -213,13 +210,13 @@ def _solve_model(
 
 
 def _scip(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
-    from cachetraj.solve.branch_and_cut import solve_model
+    from cachetraj.solvers.branch_and_cut import solve_model
 
     return solve_model, {"start_tour": incumbent.tour if warm_start else None}
 
 
 def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
-    from cachetraj.solve.highs_loop import solve_model_by_cuts
+    from cachetraj.solvers.highs_loop import solve_model_by_cuts
 
     catalogue = model.catalogue
 

@@ -332,7 +332,7 @@ def _utd_methods() -> tuple[str, ...]:
 
 def _exact_engines() -> tuple[str, ...] | None:
     try:
-        from cachetraj.solve.exact import ENGINES
+        from cachetraj.solvers.exact import ENGINES
     except ImportError:
         return None
     return tuple(sorted(ENGINES))

@@ -1,7 +1,7 @@
 """Subtour separation at fractional points: min cuts on the LP support graph.
 
 Plain data in (arc and visit values as arrays), vertex sets out, like
-:mod:`cachetraj.solve.separation`. For a set ``S`` avoiding start and end and ``k`` in ``S``
+:mod:`cachetraj.solvers.separation`. For a set ``S`` avoiding start and end and ``k`` in ``S``
 the cut ``sum_{i in S, j not in S} x[i, j] >= y[k]`` is violated when the capacity leaving
 ``S`` on the support graph (capacities ``x*``) is below ``y*_k``. Because flow is conserved at
 every node of ``S``, the flow entering ``S`` equals the flow leaving it, so the most violated

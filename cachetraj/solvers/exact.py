@@ -10,8 +10,8 @@ from cachetraj.result import Result
 
 #: engine name -> "module:function"; each engine has the signature of a method.
 ENGINES: dict[str, str] = {
-    "highs-loop": "cachetraj.solve.highs_loop:solve_highs_loop",
-    "scip": "cachetraj.solve.branch_and_cut:solve_scip",
+    "highs-loop": "cachetraj.solvers.highs_loop:solve_highs_loop",
+    "scip": "cachetraj.solvers.branch_and_cut:solve_scip",
 }
 
 

@@ -2,7 +2,7 @@
 
 Each round solves the model with the cuts found so far on HiGHS, through Pyomo's persistent
 appsi interface so that only the new rows are sent; the subtours of the integer solution
-(:func:`~cachetraj.solve.separation.integer_subtours`) get subtour cuts, until the solution
+(:func:`~cachetraj.solvers.separation.integer_subtours`) get subtour cuts, until the solution
 is one tour. HiGHS offers no lazy-constraint callback, so every round restarts its
 branch-and-bound (see ``shared/PEERS.md``). Two additions keep that affordable, both exact:
 the best tour seen is passed on as a MIP start, and by default the LP relaxation's
@@ -10,7 +10,7 @@ fractional subtours are cut once, before the first round.
 
 :func:`solve_model_by_cuts` runs the loop on any model built on
 :func:`~cachetraj.models.utd.build_utd_model` (the joint caching model too), as
-:func:`cachetraj.solve.branch_and_cut.solve_model` does for branch-and-cut;
+:func:`cachetraj.solvers.branch_and_cut.solve_model` does for branch-and-cut;
 :func:`solve_highs_loop` is the UTD method on top of it.
 """
 
@@ -30,8 +30,8 @@ from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import add_subtour_cut, build_utd_model, reachable, tour_from_values
 from cachetraj.result import Result
-from cachetraj.solve.fractional import fractional_subtours
-from cachetraj.solve.separation import integer_subtours
+from cachetraj.solvers.fractional import fractional_subtours
+from cachetraj.solvers.separation import integer_subtours
 
 METHOD = "exact/highs-loop"
 
@@ -81,7 +81,7 @@ def solve_highs_loop(
         Start every HiGHS solve from the best tour found so far (the greedy's, at first).
     root_cuts
         Before the integer rounds, cut the fractional subtours of the LP relaxation
-        (min-cut separation, :func:`~cachetraj.solve.fractional.fractional_subtours`) until
+        (min-cut separation, :func:`~cachetraj.solvers.fractional.fractional_subtours`) until
         none is violated. Not in the paper, exact either way and much faster; ``False``
         with ``warm_start=False`` is the paper's plain loop.
     log

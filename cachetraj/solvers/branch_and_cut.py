@@ -1,13 +1,13 @@
 """Branch-and-cut on SCIP: subtour cuts separated at fractional points throughout the tree.
 
 The Pyomo model (UTD, or the caching model that extends it) is translated generically
-(:mod:`cachetraj.solve.translate`); a SCIP constraint handler then owns subtour elimination on
+(:mod:`cachetraj.solvers.translate`); a SCIP constraint handler then owns subtour elimination on
 the model's ``x`` / ``y`` variables, with the cut form of :mod:`cachetraj.models.utd`,
 ``sum_{i in S, j not in S} x[i, j] >= y[k]``:
 
 * at integer points (check and enforcement): the subtours of :func:`integer_subtours`;
 * at fractional LP points in every node (separation): min cuts of
-  :func:`~cachetraj.solve.fractional.fractional_subtours`.
+  :func:`~cachetraj.solvers.fractional.fractional_subtours`.
 
 Optional engine-side strengthening adds valid inequalities only, never a different
 formulation: the 2-cycle cuts ``x[i, j] + x[j, i] <= y[i]`` (the subtour cuts of the
@@ -29,9 +29,9 @@ from pyscipopt import SCIP_RESULT, Conshdlr
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import build_utd_model, reachable, tour_from_values
 from cachetraj.result import Result
-from cachetraj.solve.fractional import fractional_subtours
-from cachetraj.solve.separation import integer_subtours
-from cachetraj.solve.translate import Translation, translate
+from cachetraj.solvers.fractional import fractional_subtours
+from cachetraj.solvers.separation import integer_subtours
+from cachetraj.solvers.translate import Translation, translate
 
 METHOD = "exact/scip"
 
