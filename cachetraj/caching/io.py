@@ -159,13 +159,7 @@ def load_catalogue(
     InputError
         On an unknown key, a missing or contradictory setting, or bad table contents.
     """
-    for key in table:
-        if key not in TABLE_KEYS:
-            raise InputError(
-                f"unknown key; expected one of {', '.join(TABLE_KEYS)}",
-                source=source,
-                field=f"caching.{key}",
-            )
+    _check_keys(table, TABLE_KEYS, "caching.", source)
     capacity, fraction = _capacity(table, source)
     if "zipf" in table:
         if "files" in table or "popularity" in table:
@@ -201,6 +195,18 @@ def load_catalogue(
     return catalogue
 
 
+def _check_keys(
+    table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str, source: str
+) -> None:
+    for key in table:
+        if key not in allowed:
+            raise InputError(
+                f"unknown key; expected one of {', '.join(allowed)}",
+                source=source,
+                field=f"{prefix}{key}",
+            )
+
+
 def _capacity(table: Mapping[str, Any], source: str) -> tuple[float | None, float | None]:
     has_absolute, has_fraction = "capacity" in table, "capacity_fraction" in table
     if has_absolute == has_fraction:
@@ -228,13 +234,7 @@ def _zipf(
     if not isinstance(spec, Mapping):
         problem = "must be a table such as { files = 100 }"
         raise InputError(problem, source=source, field="caching.zipf")
-    for key in spec:
-        if key not in ZIPF_KEYS:
-            raise InputError(
-                f"unknown key; expected one of {', '.join(ZIPF_KEYS)}",
-                source=source,
-                field=f"caching.zipf.{key}",
-            )
+    _check_keys(spec, ZIPF_KEYS, "caching.zipf.", source)
     if "files" not in spec:
         raise InputError("missing", source=source, field="caching.zipf.files")
     seed = spec.get("seed", 0)
