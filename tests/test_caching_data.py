@@ -117,6 +117,14 @@ def test_missing_table_file(tmp_path, instance):
         load_catalogue(table, tmp_path, instance, instance.scores, "s.toml")
 
 
+def test_table_not_utf8(tmp_path, instance):
+    (tmp_path / "f.csv").write_bytes(b"file,size\n\xff,1\n")
+    write(tmp_path / "p.csv", "location,file,probability\na,x,0.5\n")
+    table = {"capacity": 1.0, "files": "f.csv", "popularity": "p.csv"}
+    with pytest.raises(InputError, match="f.csv: not a UTF-8 text file"):
+        load_catalogue(table, tmp_path, instance, instance.scores, "s.toml")
+
+
 @pytest.mark.parametrize(
     ("table", "words"),
     [

@@ -53,6 +53,8 @@ def _rows(path: Path, columns: Sequence[str]) -> list[tuple[int, dict[str, str]]
                 rows.append((reader.line_num, {k: (row[k] or "").strip() for k in columns}))
     except OSError as error:
         raise InputError(f"cannot read: {error.strerror}", source=source) from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"not a UTF-8 text file (byte {error.start})", source=source) from None
     return rows
 
 
