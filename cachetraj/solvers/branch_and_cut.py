@@ -42,7 +42,7 @@ class SubtourHandler(Conshdlr):
     Parameters
     ----------
     model
-        The Pyomo model (``x``, ``y``, ``A``, ``start``, ``end``).
+        The Pyomo model (``x``, ``y``, ``N``, ``A``, ``arcs_out``, ``start``, ``end``).
     translation
         Its SCIP translation (variable map).
     fractional
@@ -67,24 +67,12 @@ class SubtourHandler(Conshdlr):
         self.tails = np.array([i for i, _ in arcs], dtype=np.int64)
         self.heads = np.array([j for _, j in arcs], dtype=np.int64)
         # Fixed x / y are constants (of the cuts too); only the free ones are read from SCIP.
-        self.arc_base = np.zeros(len(arcs))
-        self.arc_free, self.arc_vars = [], []
-        for a, arc in enumerate(arcs):
-            var = translation.scip_var(model.x[arc])
-            if var is None:
-                self.arc_base[a] = float(pyo.value(model.x[arc]))
-            else:
-                self.arc_free.append(a)
-                self.arc_vars.append(var)
-        self.visit_base = np.zeros(max(model.y) + 1)
-        self.visit_free, self.visit_vars = [], []
-        for k in model.y:
-            var = translation.scip_var(model.y[k])
-            if var is None:
-                self.visit_base[k] = float(pyo.value(model.y[k]))
-            else:
-                self.visit_free.append(k)
-                self.visit_vars.append(var)
+        self.arc_base, self.arc_free, self.arc_vars = _split(
+            [model.x[arc] for arc in arcs], translation
+        )
+        self.visit_base, self.visit_free, self.visit_vars = _split(
+            [model.y[k] for k in model.N], translation
+        )
         self.free_slot = np.full(len(arcs), -1)
         self.free_slot[self.arc_free] = np.arange(len(self.arc_free))
         self.visit_slot = {k: slot for slot, k in enumerate(self.visit_free)}
@@ -122,7 +110,7 @@ class SubtourHandler(Conshdlr):
 
     def _add_cut(self, members: set[int], k: int, *, force: bool) -> None:
         """Add ``x(delta+(S)) >= y[k]`` as a global cut (in the LP and the cut pool)."""
-        arc_vars, _ = self._transformed_vars()
+        arc_vars, visit_vars = self._transformed_vars()
         lhs, terms = 0.0, []
         for i in members:
             for j in self.out_arcs[i]:
@@ -135,7 +123,7 @@ class SubtourHandler(Conshdlr):
                 else:
                     terms.append((arc_vars[slot], 1.0))
         if k in self.visit_slot:
-            terms.append((self._transformed_vars()[1][self.visit_slot[k]], -1.0))
+            terms.append((visit_vars[self.visit_slot[k]], -1.0))
         else:
             lhs += self.visit_base[k]
         row = self.model.createEmptyRowUnspec(
@@ -192,6 +180,21 @@ class SubtourHandler(Conshdlr):
             self.model.addVarLocksType(var, locktype, nlockspos, nlocksneg)
         for var in visit_vars:
             self.model.addVarLocksType(var, locktype, nlocksneg, nlockspos)
+
+
+def _split(variables: list, translation: Translation) -> tuple[np.ndarray, list[int], list]:
+    """Values of the fixed variables (0 at the free ones), positions and SCIP variables of the
+    free ones."""
+    base = np.zeros(len(variables))
+    free, scip_vars = [], []
+    for position, var in enumerate(variables):
+        scip_var = translation.scip_var(var)
+        if scip_var is None:
+            base[position] = float(pyo.value(var))
+        else:
+            free.append(position)
+            scip_vars.append(scip_var)
+    return base, free, scip_vars
 
 
 def add_two_cycle_cuts(model: pyo.ConcreteModel, translation: Translation) -> int:
