@@ -7,7 +7,7 @@ import pytest
 
 from cachetraj import Result, check_result
 from cachetraj.cli import main
-from cachetraj.experiments.paper import PAPER_TABLE1, fig2_summary, pair_runs
+from cachetraj.experiments.paper import PAPER_TABLE1, fig2_summary, pair_runs, table1
 from cachetraj.experiments.store import read_results
 from cachetraj.generate import paper_instance
 
@@ -62,6 +62,25 @@ def test_reproduce_table1_tiny_puts_the_papers_numbers_beside_ours(tmp_path, cap
     assert float(table.loc[0, "paper_greedy_s"]) == PAPER_TABLE1[2][1]
     assert table.loc[1, "paper_solver"] == ""  # the paper has no D_max = 5
     assert list(table["solver_proven"]) == ["2/2", "2/2"]
+
+
+def test_table1_gives_the_papers_figures_only_at_its_budgets():
+    runs = pd.DataFrame(
+        {
+            "seed": [0, 0, 0, 0],
+            "budget": [2.0, 2.0, 2.5, 2.5],
+            "method": ["greedy", "exact", "greedy", "exact"],
+            "score": [1.0, 2.0, 1.0, 2.0],
+            "status": ["feasible", "optimal", "feasible", "optimal"],
+            "gap": [None, 0.0, None, 0.0],
+            "runtime_s": [0.1, 1.0, 0.1, 1.0],
+        }
+    )
+    table = table1(runs)
+    assert table.loc[0, "paper_solver"] == PAPER_TABLE1[2][0]
+    assert table.loc[0, "paper_greedy_s"] == PAPER_TABLE1[2][1]
+    assert table.loc[1, "paper_solver"] == ""  # 2.5 is not D_max = 2
+    assert pd.isna(table.loc[1, "paper_greedy_s"])
 
 
 @pytest.mark.parametrize(

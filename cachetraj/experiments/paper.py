@@ -127,7 +127,8 @@ def table1(runs: pd.DataFrame) -> pd.DataFrame:
     paired = pair_runs(runs)
     rows = []
     for budget, group in paired.groupby("budget"):
-        paper_solver, paper_greedy = PAPER_TABLE1.get(int(budget), ("", np.nan))
+        printed = int(budget) if float(budget).is_integer() else None
+        paper_solver, paper_greedy = PAPER_TABLE1.get(printed, ("", np.nan))
         proven = int(group["proven"].sum())
         rows.append(
             {
@@ -137,7 +138,7 @@ def table1(runs: pd.DataFrame) -> pd.DataFrame:
                 "solver_gap_pct": 100.0 * group["gap_exact"].fillna(0.0).mean(),
                 "greedy_s": group["runtime_s"].mean(),
                 "greedy_gap_pct": 100.0 * group["gap"].mean(),
-                "paper_solver": paper_solver if float(budget).is_integer() else "",
+                "paper_solver": paper_solver,
                 "paper_greedy_s": paper_greedy,
             }
         )
