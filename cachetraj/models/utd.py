@@ -39,17 +39,24 @@ def _detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
 
 def reachable(instance: Instance) -> np.ndarray:
     """Boolean mask of the locations that some feasible tour can visit."""
-    to, back = _detours(instance)
+    return _reachable(instance, *_detours(instance))
+
+
+def _reachable(instance: Instance, to: np.ndarray, back: np.ndarray) -> np.ndarray:
     mask = to + back <= instance.budget + BUDGET_TOL
     mask[[instance.start, instance.end]] = True
     return mask
 
 
-def _arcs(instance: Instance, prune: bool) -> list[tuple[int, int]]:
+def _arcs(instance: Instance, prune: bool) -> tuple[list[tuple[int, int]], np.ndarray]:
+    """The model's arcs and the mask of the locations they may touch (all unless ``prune``)."""
     times = instance.times
     s, e, n = instance.start, instance.end, instance.n
-    ok = reachable(instance) if prune else np.ones(n, dtype=bool)
-    to, back = _detours(instance)
+    if prune:
+        to, back = _detours(instance)
+        ok = _reachable(instance, to, back)
+    else:
+        ok = np.ones(n, dtype=bool)
     arcs = []
     for i in np.flatnonzero(ok):
         for j in np.flatnonzero(ok):
@@ -58,7 +65,7 @@ def _arcs(instance: Instance, prune: bool) -> list[tuple[int, int]]:
             if prune and to[i] + times[i, j] + back[j] > instance.budget + BUDGET_TOL:
                 continue
             arcs.append((int(i), int(j)))
-    return arcs
+    return arcs, ok
 
 
 def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteModel:
@@ -80,7 +87,7 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
         ``arcs_out`` and ``arcs_in`` describe the graph for the cut separators.
     """
     s, e = instance.start, instance.end
-    arcs = _arcs(instance, prune)
+    arcs, ok = _arcs(instance, prune)
     times = instance.times
     m = pyo.ConcreteModel(name=f"utd {instance.name}".strip())
     m.instance = instance
@@ -98,11 +105,10 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
         m.arcs_out[i].append(j)
         m.arcs_in[j].append(i)
 
-    fixed = ~reachable(instance) if prune else np.zeros(instance.n, dtype=bool)
     for i in m.N:
         if i in (s, e):
             m.y[i].fix(1)
-        elif fixed[i]:
+        elif not ok[i]:
             m.y[i].fix(0)
 
     def out_rule(m, i):
