@@ -147,11 +147,11 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
     if runs is None:
         return 1
     wall = time.perf_counter() - started
-    written = paper.write_outputs(args.what, runs, args.out)
+    table, written = paper.write_outputs(args.what, runs, args.out)
     if args.what == "fig2":
-        print(paper.format_fig2(paper.fig2_summary(runs), heuristic=args.greedy))
+        print(paper.format_fig2(table, heuristic=args.greedy))
     else:
-        print(paper.format_table1(paper.table1(runs)))
+        print(paper.format_table1(table))
     print(
         f"\n{len(runs)} runs ({topologies} topologies x {len(args.budgets)} budgets x 2) "
         f"in {wall:.1f} s"

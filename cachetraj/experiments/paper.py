@@ -188,17 +188,24 @@ def _seconds(value: float) -> str:
     return "" if np.isnan(value) else f"{value:g} s"
 
 
-def write_outputs(kind: str, runs: pd.DataFrame, out_dir: Path) -> dict[str, Path]:
-    """Write the summary CSV (and the figure for ``fig2``); returns the paths written."""
+def write_outputs(
+    kind: str, runs: pd.DataFrame, out_dir: Path
+) -> tuple[pd.DataFrame, dict[str, Path]]:
+    """Write the summary CSV (and the figure for ``fig2``).
+
+    Returns the summary (:func:`fig2_summary` or :func:`table1`) and the paths written.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     if kind == "fig2":
         from cachetraj.plot import plot_paper_figure
 
+        summary = fig2_summary(runs)
         summary_path = out_dir / "fig2-summary.csv"
-        fig2_summary(runs).to_csv(summary_path, index=False)
+        summary.to_csv(summary_path, index=False)
         figure_path = out_dir / "fig2.png"
         plot_paper_figure(runs).savefig(figure_path, dpi=120)
-        return {"summary": summary_path, "figure": figure_path}
+        return summary, {"summary": summary_path, "figure": figure_path}
+    table = table1(runs)
     table_path = out_dir / "table1.csv"
-    table1(runs).to_csv(table_path, index=False)
-    return {"table": table_path}
+    table.to_csv(table_path, index=False)
+    return table, {"table": table_path}
