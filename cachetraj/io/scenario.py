@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from cachetraj.caching.io import load_catalogue
 from cachetraj.errors import InputError
 from cachetraj.generate import paper_instance
 from cachetraj.instance import Instance
@@ -130,7 +131,8 @@ def load_scenario(path: str | Path) -> Scenario:
     )
     catalogue = None
     if caching is not None:
-        catalogue = _load_catalogue(caching, path.parent, instance, source)
+        demand = np.array(instance.scores)
+        catalogue = load_catalogue(caching, path.parent, instance, demand, source)
     return Scenario(instance=instance, path=path, table=document, catalogue=catalogue)
 
 
@@ -253,15 +255,3 @@ def _generate(spec: Any, budget: float, speed: float, name: str, source: str) ->
     except InputError as error:
         inner = f"{field}.{error.field}" if error.field else field
         raise InputError(error.problem, source=source, field=inner) from None
-
-
-def _load_catalogue(table: dict, base_dir: Path, instance: Instance, source: str) -> Any:
-    try:
-        from cachetraj.caching.io import load_catalogue
-    except ImportError as error:
-        raise InputError(
-            f"this scenario has a [caching] table, but caching is unavailable ({error})",
-            source=source,
-            field="caching",
-        ) from None
-    return load_catalogue(table, base_dir, instance, np.array(instance.scores), source)
