@@ -210,10 +210,8 @@ def _check_output(path: Path, force: bool) -> None:
 
 
 def _check_plot_format(path: Path) -> None:
-    try:
-        from matplotlib.backend_bases import FigureCanvasBase
-    except ImportError as error:
-        raise InputError(f"plotting needs matplotlib ({error})", field="--plot") from None
+    from matplotlib.backend_bases import FigureCanvasBase
+
     formats = FigureCanvasBase.get_supported_filetypes()
     if path.suffix.lower().lstrip(".") not in formats:
         raise InputError(
@@ -359,12 +357,9 @@ def _cell(value: Any) -> str:
 
 
 def _write_plot(path: Path, instance: Any, result: Any, catalogue: Any) -> None:
-    try:
-        from cachetraj.plot import plot_tour
-    except ImportError as error:
-        raise InputError(f"plotting is unavailable ({error})", field="--plot") from None
-    options = {} if catalogue is None else {"catalogue": catalogue}
-    ax = plot_tour(instance, result, ax=None, **options)
+    from cachetraj.plot import plot_tour
+
+    ax = plot_tour(instance, result, catalogue=catalogue)
     ax.figure.savefig(path, dpi=150)
 
 
