@@ -270,13 +270,7 @@ def solve_model(
     if time_limit is not None:
         time_limit = max(0.0, time_limit - stats["translate_s"])
     if translation.infeasible:
-        return {
-            "status": "infeasible",
-            "objective": None,
-            "bound": None,
-            "tour": None,
-            "stats": stats,
-        }
+        return _outcome("infeasible", stats)
     scip = translation.scip
     if not verbose:
         scip.hideOutput()
@@ -308,22 +302,10 @@ def solve_model(
     )
     status = scip.getStatus()
     if status == "infeasible":
-        return {
-            "status": "infeasible",
-            "objective": None,
-            "bound": None,
-            "tour": None,
-            "stats": stats,
-        }
+        return _outcome("infeasible", stats)
     bound = _plain_bound(scip.getDualbound(), translation)
     if scip.getNSols() == 0:
-        return {
-            "status": "time_limit",
-            "objective": None,
-            "bound": bound,
-            "tour": None,
-            "stats": stats,
-        }
+        return _outcome("time_limit", stats, bound=bound)
     best = scip.getBestSol()
     for var, scip_var in translation.variables.items():
         value = scip.getSolVal(best, scip_var)
@@ -332,13 +314,25 @@ def solve_model(
         var.set_value(value, skip_validation=True)
     arc_values = {arc: pyo.value(model.x[arc]) for arc in model.A}
     objective = scip.getSolObjVal(best) + translation.objective_constant
-    return {
-        "status": "optimal" if status == "optimal" else "time_limit",
-        "objective": objective,
-        "bound": objective if status == "optimal" else bound,
-        "tour": tour_from_values(model, arc_values),
-        "stats": stats,
-    }
+    return _outcome(
+        "optimal" if status == "optimal" else "time_limit",
+        stats,
+        objective=objective,
+        bound=objective if status == "optimal" else bound,
+        tour=tour_from_values(model, arc_values),
+    )
+
+
+def _outcome(
+    status: str,
+    stats: dict[str, Any],
+    *,
+    objective: float | None = None,
+    bound: float | None = None,
+    tour: list[int] | None = None,
+) -> dict[str, Any]:
+    """The dict :func:`solve_model` returns."""
+    return {"status": status, "objective": objective, "bound": bound, "tour": tour, "stats": stats}
 
 
 def _plain_bound(value: float, translation: Translation) -> float | None:
