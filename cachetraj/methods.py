@@ -7,6 +7,7 @@ they are imported on first use so that the CLI starts fast.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Mapping
 from typing import Any
 
 from cachetraj.instance import Instance
@@ -52,10 +53,18 @@ def solve(
 
 def method_function(method: str):
     """The function behind a method name; ``ValueError`` naming the choices if unknown."""
+    return load(METHODS, method, "method")
+
+
+def load(registry: Mapping[str, str], key: str, kind: str):
+    """Import the function ``registry[key]`` names (``"module:function"``).
+
+    ``ValueError`` naming the ``kind`` of key and the choices if ``key`` is unknown.
+    """
     try:
-        target = METHODS[method]
+        target = registry[key]
     except KeyError:
-        choices = ", ".join(sorted(METHODS))
-        raise ValueError(f"unknown method {method!r}; choose one of {choices}") from None
+        choices = ", ".join(sorted(registry))
+        raise ValueError(f"unknown {kind} {key!r}; choose one of {choices}") from None
     module, name = target.split(":")
     return getattr(importlib.import_module(module), name)

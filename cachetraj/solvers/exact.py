@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
 from cachetraj.instance import Instance
+from cachetraj.methods import load
 from cachetraj.result import Result
 
 #: engine name -> "module:function"; each engine has the signature of a method.
@@ -44,11 +44,5 @@ def solve_exact(
     Result
         The engine's result; its ``method`` reads ``exact/<engine>``.
     """
-    try:
-        target = ENGINES[engine]
-    except KeyError:
-        choices = ", ".join(sorted(ENGINES))
-        raise ValueError(f"unknown exact engine {engine!r}; choose one of {choices}") from None
-    module, name = target.split(":")
-    function = getattr(importlib.import_module(module), name)
+    function = load(ENGINES, engine, "exact engine")
     return function(instance, time_limit=time_limit, seed=seed, **options)
