@@ -310,7 +310,7 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
         )
     engines = _exact_engines()
     for engine in grid.get("engine", []):
-        if engines is not None and engine not in engines:
+        if engine not in engines:
             raise InputError(
                 f"unknown engine {engine!r}; choose one of {', '.join(engines)}",
                 source=source,
@@ -330,11 +330,9 @@ def _utd_methods() -> tuple[str, ...]:
     return tuple(sorted(METHODS))
 
 
-def _exact_engines() -> tuple[str, ...] | None:
-    try:
-        from cachetraj.solvers.exact import ENGINES
-    except ImportError:
-        return None
+def _exact_engines() -> tuple[str, ...]:
+    from cachetraj.solvers.exact import ENGINES
+
     return tuple(sorted(ENGINES))
 
 
