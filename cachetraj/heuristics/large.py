@@ -335,7 +335,7 @@ def _node_moves(metric, near, near_time, t, position, hop) -> list[tuple]:
         valid = (q >= 0) & (target >= 0) & (target != pp - 1) & (target != pp)
         r, tg = rows[valid], target[valid]
         # the hop's end that is not the neighbour
-        other = t[np.where(other_at[valid] == tg + 1, tg + 1, tg)]
+        other = t[other_at[valid]]
         delta = near_time[u][valid] + metric.pairs(u[r], other) - hop[tg] - saved[r]
         good = delta < -EPS
         for d, row, hop_index in zip(delta[good], r[good], tg[good], strict=True):
