@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from cachetraj.heuristics.neighbours import Neighbours, nearest_neighbours
-from cachetraj.heuristics.tour_ops import TourData
+from cachetraj.heuristics.tour_ops import EPS, TourData
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.result import Result
 
@@ -27,8 +27,6 @@ from cachetraj.result import Result
 NEIGHBOURS = 10
 #: Largest pool (tour and nearby locations) that the dense search polishes.
 POOL_LIMIT = 1200
-#: Smallest length change that counts as an improvement.
-EPS = 1e-9
 
 
 def large_heuristic(
