@@ -68,24 +68,20 @@ def paper_instance(
         locations ``1..n`` have ids ``"L1"`` .. ``"Ln"``. Coordinates are drawn first (x then y
         of each location), then scores, from one generator.
     """
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
-        raise InputError(f"must be a non-negative integer, got {n!r}", field="n")
+    n = _count(n, "n")
     if restrict not in ("resample", "clip"):
         raise InputError(f"must be 'resample' or 'clip', got {restrict!r}", field="restrict")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise InputError(f"must be a non-negative integer, got {seed!r}", field="seed")
+    seed = _count(seed, "seed")
     rng = np.random.default_rng(seed)
-    coords = _restricted_normal(
-        rng, (int(n), 2), coord_mean, coord_std, coord_bounds, restrict, "coord"
-    )
-    scores = _restricted_normal(rng, int(n), score_mean, score_std, score_bounds, restrict, "score")
+    coords = _restricted_normal(rng, (n, 2), coord_mean, coord_std, coord_bounds, restrict, "coord")
+    scores = _restricted_normal(rng, n, score_mean, score_std, score_bounds, restrict, "score")
     return Instance.from_coordinates(
         np.vstack([np.zeros((1, 2)), coords]),
         np.concatenate([[0.0], scores]),
         budget=budget_min,
         speed_kmh=speed_kmh,
         start=0,
-        ids=("depot", *(f"L{k}" for k in range(1, int(n) + 1))),
+        ids=("depot", *(f"L{k}" for k in range(1, n + 1))),
         name=f"paper-n{n}-seed{seed}" if name is None else name,
     )
 
@@ -120,6 +116,12 @@ def _restricted_normal(
         flat[outside] = rng.normal(mean, std, size=outside.size)
         outside = outside[(flat[outside] < low) | (flat[outside] > high)]
     return values
+
+
+def _count(value: object, field: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise InputError(f"must be a non-negative integer, got {value!r}", field=field)
+    return int(value)
 
 
 def _number(value: object, field: str) -> float:
