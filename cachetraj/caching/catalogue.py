@@ -9,6 +9,7 @@ files outside the catalogue are never served).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -141,10 +142,13 @@ class Catalogue:
         """Size of the whole catalogue."""
         return float(self.sizes.sum())
 
-    @property
+    @functools.cached_property
     def weights(self) -> np.ndarray:
-        """``demand_i * P[i, f]``: the reward of file ``f`` at location ``i``."""
-        return self.demand[:, None] * self.popularity
+        """``demand_i * P[i, f]``: the reward of file ``f`` at location ``i`` (read-only)."""
+        # computed once: every reward and file value of the heuristics and solvers reads it
+        weights = self.demand[:, None] * self.popularity
+        weights.setflags(write=False)
+        return weights
 
     def with_capacity(self, capacity: float) -> Catalogue:
         """The same catalogue with another capacity."""
