@@ -94,7 +94,7 @@ class ResultStore:
         complete = data[: data.rfind(b"\n") + 1]
         if len(complete) != len(data):
             os.ftruncate(fd, len(complete))
-        if not complete:
+        if self._force or not complete:
             self._start_afresh()
             return
         lines = complete.decode("utf-8").splitlines()
@@ -109,17 +109,11 @@ class ResultStore:
         elif any(key not in self._keys for key in keys):
             problem = "it holds runs that are not part of this sweep"
         if problem is not None:
-            if not self._force:
-                raise InputError(
-                    f"holds another sweep's results: {problem}; use --force to overwrite it "
-                    "or choose another output file",
-                    source=str(self.path),
-                )
-            self._start_afresh()
-            return
-        if self._force:
-            self._start_afresh()
-            return
+            raise InputError(
+                f"holds another sweep's results: {problem}; use --force to overwrite it "
+                "or choose another output file",
+                source=str(self.path),
+            )
         self.done = set(keys)
 
     def _start_afresh(self) -> None:
