@@ -475,11 +475,11 @@ def _finish(result: Result, bound: float, began: float, stats: dict) -> Result:
 def heuristic_tour(
     instance: Instance, *, seed: int = 0, time_limit: float | None = None
 ) -> list[int] | None:
-    """The best start tour available: the ``heuristic`` method if installed, else greedy.
+    """A start tour: the ``heuristic`` method's, or the greedy's if that finds none.
 
-    Returns instance indices, or ``None`` when no heuristic finds a tour within the budget.
+    Returns instance indices, or ``None`` when neither finds a tour within the budget.
     """
-    from cachetraj.methods import METHODS, solve
+    from cachetraj.methods import solve
 
     # 25 ms per location, at most 3 s and a tenth of the time limit: on the paper's 80-node
     # instances the local search needs about 2 s to reach the optimum or come close, and a
@@ -488,12 +488,7 @@ def heuristic_tour(
     if time_limit is not None:
         budget = min(budget, 0.1 * time_limit)
     for method in ("heuristic", "greedy"):
-        if method not in METHODS:
-            continue
-        try:
-            found = solve(instance, method, time_limit=budget, seed=seed)
-        except ImportError:
-            continue
+        found = solve(instance, method, time_limit=budget, seed=seed)
         if found.status != "infeasible":
             return [instance.index(location) for location in found.tour]
     return None
