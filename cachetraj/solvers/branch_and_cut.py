@@ -362,6 +362,8 @@ def _set_parameters(scip, translation: Translation, time_limit: float | None, se
 
 def _add_start(model: pyo.ConcreteModel, translation: Translation, tour: Sequence[int]) -> None:
     used = set(zip(tour, tour[1:], strict=False))
+    if not used <= set(model.A):
+        return  # the tour uses a pruned arc: it cannot be feasible, give SCIP nothing
     visited = set(tour)
     scip = translation.scip
     values = []
@@ -373,8 +375,6 @@ def _add_start(model: pyo.ConcreteModel, translation: Translation, tour: Sequenc
         var = translation.scip_var(model.y[k])
         if var is not None:
             values.append((var, 1.0 if k in visited else 0.0))
-    if not used <= set(model.A):
-        return  # the tour uses a pruned arc: it cannot be feasible, give SCIP nothing
     complete = len(values) == len(translation.variables)
     solution = scip.createSol() if complete else scip.createPartialSol()
     for var, value in values:
