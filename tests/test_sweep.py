@@ -149,6 +149,15 @@ def test_store_drops_a_half_written_line_and_refuses_other_sweeps(tmp_path):
     assert path.read_text() == "key,score\n"
 
 
+def test_store_refuses_a_file_that_is_not_text(tmp_path):
+    path = tmp_path / "runs.csv"
+    path.write_bytes(b"\xff\xfe\n")
+    with pytest.raises(InputError, match="runs.csv: holds another sweep's results: it is not"):
+        ResultStore(path, ["key"], {"a"}).open()
+    with ResultStore(path, ["key"], {"a"}, force=True) as store:
+        assert store.done == set()
+
+
 def test_store_is_locked_while_a_sweep_writes(tmp_path):
     path = tmp_path / "runs.csv"
     with ResultStore(path, ["key"], {"a"}), pytest.raises(InputError, match="another sweep"):

@@ -97,12 +97,17 @@ class ResultStore:
         if self._force or not complete:
             self._start_afresh()
             return
-        lines = complete.decode("utf-8").splitlines()
-        header = next(csv.reader([lines[0]]))
+        try:
+            lines = complete.decode("utf-8").splitlines()
+        except UnicodeDecodeError:
+            lines = []  # complete is not empty: only undecodable bytes leave no header line
+        header = next(csv.reader(lines[:1]), None)
         rows = list(csv.reader(lines[1:]))
         keys = [row[0] for row in rows]
         problem = None
-        if header != self.columns:
+        if header is None:
+            problem = "it is not UTF-8 text"
+        elif header != self.columns:
             problem = f"its columns ({', '.join(header)}) differ from this sweep's"
         elif any(len(row) != len(header) for row in rows):
             problem = "it has malformed rows"
