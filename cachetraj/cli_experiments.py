@@ -7,6 +7,7 @@ that takes the parsed arguments and returns the exit status.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -97,7 +98,7 @@ def _budgets(text: str) -> list[float]:
     except ValueError:
         problem = f"not a comma-separated list of numbers: {text!r}"
         raise argparse.ArgumentTypeError(problem) from None
-    if not values or any(v < 0 for v in values):
+    if not values or not all(math.isfinite(v) and v >= 0 for v in values):
         raise argparse.ArgumentTypeError(f"need non-negative budgets, got {text!r}")
     return values
 

@@ -95,3 +95,11 @@ def test_reproduce_bad_options(tmp_path, capsys, args, message):
     assert main(["reproduce", "fig2", *args, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "fig2-runs.csv").exists()
+
+
+@pytest.mark.parametrize("budgets", ["2,-1", "nan", "2,inf", ","])
+def test_reproduce_rejects_bad_budgets(capsys, budgets):
+    with pytest.raises(SystemExit) as stopped:
+        main(["reproduce", "fig2", "--budgets", budgets])
+    assert stopped.value.code == 2
+    assert "--budgets" in capsys.readouterr().err
