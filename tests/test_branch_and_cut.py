@@ -16,13 +16,13 @@ from conftest import OP_DIR, tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import Instance, check, check_result, paper_instance
+from cachetraj.io import read_instance
 from cachetraj.models import build_utd_model
 from cachetraj.solvers.branch_and_cut import solve_model, solve_scip, visit_all_tour
+from cachetraj.solvers.enumerate import solve_brute_force
 from cachetraj.solvers.exact import ENGINES, solve_exact
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.translate import translate
-
-enumerate_ = pytest.importorskip("cachetraj.solvers.enumerate")
 
 #: the default engine, and SCIP searching on its own (no shortcut, no start; 2-cycle rows)
 CONFIGS = {
@@ -35,7 +35,7 @@ CONFIGS = {
 def agrees_with_brute_force(instance: Instance, options: dict) -> None:
     result = solve_scip(instance, **options)
     check_result(instance, result)
-    expected = enumerate_.solve_brute_force(instance)
+    expected = solve_brute_force(instance)
     assert result.status == expected.status
     assert result.score == pytest.approx(expected.score, abs=1e-6)
     if result.status == "optimal":
@@ -150,7 +150,7 @@ def fits(instance: Instance, chosen: set[int]) -> bool:
     sub = Instance.from_matrix(
         instance.times[np.ix_(keep, keep)], [0.0] + [1.0] * len(chosen), budget=instance.budget
     )
-    return enumerate_.solve_brute_force(sub).score >= len(chosen) - 1e-9
+    return solve_brute_force(sub).score >= len(chosen) - 1e-9
 
 
 def test_translation_keeps_fixed_variables_as_constants(tiny_closed):
@@ -210,11 +210,10 @@ def known_row(instance: str) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["oplib/instances/gen3/kroA150-gen3-50.oplib"])
 def test_oplib_beyond_known_optima_file(name):
-    io = pytest.importorskip("cachetraj.io")
     if not KNOWN.is_file():
         pytest.skip(f"benchmark data not found at {OP_DIR}")
     row = known_row(name)
-    instance = io.read_instance(OP_DIR / name)
+    instance = read_instance(OP_DIR / name)
     best = float(row["best_known"])
     result = solve_scip(instance, time_limit=300)
     check_result(instance, result)

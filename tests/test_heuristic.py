@@ -13,6 +13,7 @@ from cachetraj import InputError, Instance, check, check_result
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.local_search import improve
 from cachetraj.heuristics.tour_ops import TourData
+from cachetraj.io import read_kul
 from cachetraj.methods import solve
 from cachetraj.solvers.enumerate import solve_brute_force
 
@@ -153,7 +154,6 @@ def _known_optima(op_dir, prefix):
 
 
 def test_tsiligirides_never_above_the_optimum(op_dir):
-    read_kul = pytest.importorskip("cachetraj.io").read_kul
     gaps = []
     for path, optimum in _known_optima(op_dir, "tsiligirides"):
         instance = read_kul(path)
