@@ -1,7 +1,7 @@
 """Shared fixtures: small named instances and a hypothesis strategy of random tiny ones.
 
-Test modules import the strategy with ``from conftest import tiny_instances`` (pytest puts
-``tests/`` on ``sys.path`` because the folder has no ``__init__.py``).
+Test modules import the strategy and the brute-force assertion with ``from conftest import
+...`` (pytest puts ``tests/`` on ``sys.path`` because the folder has no ``__init__.py``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from hypothesis import strategies as st
 
-from cachetraj import Instance
+from cachetraj import Instance, Result, check_result
+from cachetraj.solvers.enumerate import solve_brute_force
 
 #: The shared benchmark folder, beside the repository (as CI lays it out).
 OP_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "op"
@@ -56,6 +57,17 @@ def op_dir() -> Path:
     if not OP_DIR.is_dir():
         pytest.skip(f"benchmark data not found at {OP_DIR}")
     return OP_DIR
+
+
+def assert_matches_brute_force(instance: Instance, result: Result) -> None:
+    """Check an exact method's ``result``: its tour, status and score as brute force has them,
+    and a bound equal to the score when it claims optimality."""
+    check_result(instance, result)
+    expected = solve_brute_force(instance)
+    assert result.status == expected.status
+    assert result.score == pytest.approx(expected.score, abs=1e-6)
+    if result.status == "optimal":
+        assert result.bound == pytest.approx(result.score, abs=1e-6)
 
 
 def _nearest_neighbour_length(times: np.ndarray, start: int, end: int) -> float:

@@ -12,7 +12,7 @@ import csv
 import numpy as np
 import pyomo.environ as pyo
 import pytest
-from conftest import OP_DIR, tiny_instances
+from conftest import OP_DIR, assert_matches_brute_force, tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import Instance, check, check_result, paper_instance
@@ -33,13 +33,7 @@ CONFIGS = {
 
 
 def agrees_with_brute_force(instance: Instance, options: dict) -> None:
-    result = solve_scip(instance, **options)
-    check_result(instance, result)
-    expected = solve_brute_force(instance)
-    assert result.status == expected.status
-    assert result.score == pytest.approx(expected.score, abs=1e-6)
-    if result.status == "optimal":
-        assert result.bound == pytest.approx(result.score, abs=1e-6)
+    assert_matches_brute_force(instance, solve_scip(instance, **options))
 
 
 @pytest.mark.parametrize("config", CONFIGS)

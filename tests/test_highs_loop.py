@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pyomo.environ as pyo
 import pytest
-from conftest import tiny_instances
+from conftest import assert_matches_brute_force, tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import Instance, build_utd_model, check, check_result, solve
@@ -19,13 +19,7 @@ CONFIGS = {"default": {}, "plain": {"root_cuts": False, "warm_start": False}}
 
 
 def agrees_with_brute_force(instance: Instance, options: dict) -> None:
-    result = solve_highs_loop(instance, **options)
-    check_result(instance, result)
-    expected = solve_brute_force(instance)
-    assert result.status == expected.status
-    assert result.score == pytest.approx(expected.score, abs=1e-6)
-    if result.status == "optimal":
-        assert result.bound == pytest.approx(result.score, abs=1e-6)
+    assert_matches_brute_force(instance, solve_highs_loop(instance, **options))
 
 
 @pytest.mark.parametrize("config", CONFIGS)
