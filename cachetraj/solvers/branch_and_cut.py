@@ -18,6 +18,7 @@ aggregation separators and restarts are switched off (see :func:`_set_parameters
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -460,15 +461,8 @@ def solve_scip(
 
 
 def _finish(result: Result, bound: float, began: float, stats: dict) -> Result:
-    return Result(
-        method=result.method,
-        status=result.status,
-        tour=result.tour,
-        score=result.score,
-        length=result.length,
-        bound=bound,
-        runtime_s=time.perf_counter() - began,
-        stats=stats,
+    return dataclasses.replace(
+        result, bound=bound, runtime_s=time.perf_counter() - began, stats=stats
     )
 
 
