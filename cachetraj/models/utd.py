@@ -6,7 +6,7 @@ Directed-flow formulation with arc variables ``x[i, j]`` and visit variables ``y
 * closed tour (start = end): the start is left at most once and entered as often as left,
   so the empty tour ``(s, s)`` is allowed; path (start != end): the start is left once and
   never entered, the end entered once and never left;
-* ``sum d[i, j] x[i, j] <= budget``;
+* ``sum d[i, j] x[i, j] <= budget + BUDGET_TOL / 2`` (the checker allows ``BUDGET_TOL``);
 * maximise ``sum score[i] y[i]`` (start and end are fixed visited; their score is constant).
 
 Subtour elimination uses the valid cut form of NOTES.md, not the paper's printed (wrong)
@@ -132,7 +132,9 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
     leave = sum(m.x[s, j] for j in m.arcs_out[s])
     m.start_once = pyo.Constraint(rule=_relation(leave <= 1 if instance.closed else leave == 1))
     length = sum(m.d[a] * m.x[a] for a in m.A)
-    m.budget_limit = pyo.Constraint(rule=_relation(length <= instance.budget))
+    # Half the checker's slack: a tour the checker accepts by round-off (a hop of 1e-9 on a
+    # zero budget) stays feasible, and the other half absorbs the solvers' own tolerance.
+    m.budget_limit = pyo.Constraint(rule=_relation(length <= instance.budget + BUDGET_TOL / 2))
     m.subtour_cuts = pyo.ConstraintList()
     m.objective = pyo.Objective(expr=sum(m.score[i] * m.y[i] for i in m.N), sense=pyo.maximize)
     return m
