@@ -6,7 +6,7 @@ Directed-flow formulation with arc variables ``x[i, j]`` and visit variables ``y
 * closed tour (start = end): the start is left at most once and entered as often as left,
   so the empty tour ``(s, s)`` is allowed; path (start != end): the start is left once and
   never entered, the end entered once and never left;
-* ``sum d[i, j] x[i, j] <= budget + BUDGET_TOL / 2`` (the checker allows ``BUDGET_TOL``);
+* ``sum d[i, j] x[i, j] <= budget + MODEL_SLACK`` (the checker allows ``BUDGET_TOL``);
 * maximise ``sum score[i] y[i]`` (start and end are fixed visited; their score is constant).
 
 Subtour elimination uses the valid cut form of NOTES.md, not the paper's printed (wrong)
@@ -29,6 +29,11 @@ import pyomo.environ as pyo
 
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.paths import shortest_paths
+
+#: Slack of the budget row: nine tenths of the checker's ``BUDGET_TOL``, so that a tour the
+#: checker accepts by round-off (a 1e-9 hop on a zero budget) is not cut off, while the tenth
+#: left over covers the feasibility tolerance the branch-and-cut engine gives SCIP.
+MODEL_SLACK = 0.9 * BUDGET_TOL
 
 
 def _detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
@@ -132,9 +137,7 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
     leave = sum(m.x[s, j] for j in m.arcs_out[s])
     m.start_once = pyo.Constraint(rule=_relation(leave <= 1 if instance.closed else leave == 1))
     length = sum(m.d[a] * m.x[a] for a in m.A)
-    # Half the checker's slack: a tour the checker accepts by round-off (a hop of 1e-9 on a
-    # zero budget) stays feasible, and the other half absorbs the solvers' own tolerance.
-    m.budget_limit = pyo.Constraint(rule=_relation(length <= instance.budget + BUDGET_TOL / 2))
+    m.budget_limit = pyo.Constraint(rule=_relation(length <= instance.budget + MODEL_SLACK))
     m.subtour_cuts = pyo.ConstraintList()
     m.objective = pyo.Objective(expr=sum(m.score[i] * m.y[i] for i in m.N), sense=pyo.maximize)
     return m
