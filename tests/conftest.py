@@ -6,14 +6,22 @@ Test modules import the strategy and the brute-force assertion with ``from conft
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from cachetraj import Instance, Result, check_result
 from cachetraj.solvers.enumerate import solve_brute_force
+
+# CI runs a fixed sequence of examples, so that a run's verdict does not depend on the
+# random draw; a developer's run explores new examples each time.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 #: The shared benchmark folder, beside the repository (as CI lays it out).
 OP_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "op"
