@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cachetraj.errors import InputError
+from cachetraj.errors import InputError, check_choice
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
@@ -154,7 +154,7 @@ def _solver(args: argparse.Namespace, catalogue: Any):
         from cachetraj.caching import CACHING_METHODS, solve_caching
         from cachetraj.caching.solve import ENGINES as CACHING_ENGINES
 
-        _check_choice(args.method, CACHING_METHODS, "--method", "caching method")
+        check_choice(args.method, tuple(CACHING_METHODS), what="caching method", field="--method")
         options = _engine_option(args, CACHING_ENGINES)
 
         def solver(instance):
@@ -172,7 +172,7 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     from cachetraj.methods import METHODS, solve
     from cachetraj.solvers.exact import ENGINES
 
-    _check_choice(args.method, METHODS, "--method", "method")
+    check_choice(args.method, tuple(METHODS), what="method", field="--method")
     options = _engine_option(args, ENGINES)
 
     def solver(instance):
@@ -189,15 +189,8 @@ def _engine_option(args: argparse.Namespace, engines: Any) -> dict[str, Any]:
         raise InputError(
             f"only the exact method takes an engine, not {args.method!r}", field="--engine"
         )
-    _check_choice(args.engine, engines, "--engine", "exact engine")
+    check_choice(args.engine, tuple(engines), what="exact engine", field="--engine")
     return {"engine": args.engine}
-
-
-def _check_choice(value: str, choices: Any, field: str, what: str) -> None:
-    if value not in choices:
-        raise InputError(
-            f"unknown {what} {value!r}; choose one of {', '.join(choices)}", field=field
-        )
 
 
 def _check_output(path: Path, force: bool) -> None:

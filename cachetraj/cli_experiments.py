@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from cachetraj.errors import InputError
+from cachetraj.errors import InputError, check_choice
 
 #: Default engine of ``reproduce``: the branch-and-cut proves the paper's instances fastest.
 FASTEST_ENGINE = "scip"
@@ -192,9 +192,5 @@ def _engine(engine: str | None) -> str | None:
 
     if engine is None:
         return FASTEST_ENGINE if FASTEST_ENGINE in ENGINES else None
-    if engine not in ENGINES:
-        raise InputError(
-            f"unknown engine {engine!r}; choose one of {', '.join(sorted(ENGINES))}",
-            field="--engine",
-        )
+    check_choice(engine, tuple(sorted(ENGINES)), what="engine", field="--engine")
     return engine

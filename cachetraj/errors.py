@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
 
 class InputError(ValueError):
     """Bad user input: names where it came from (file, field) and what is wrong.
@@ -19,3 +23,50 @@ class InputError(ValueError):
 
 class TourError(ValueError):
     """A tour that is not a feasible tour of its instance."""
+
+
+def _hint(value: str, choices: Sequence[str]) -> str:
+    close = difflib.get_close_matches(value, choices, n=1)
+    return f"did you mean {close[0]!r}? " if close else ""
+
+
+def check_keys(
+    table: Mapping[str, Any],
+    allowed: Sequence[str],
+    *,
+    source: str | None = None,
+    prefix: str = "",
+) -> None:
+    """Refuse a table with a key outside ``allowed`` (a misspelt key is an error, not ignored).
+
+    Raises
+    ------
+    InputError
+        Naming the first unknown key as ``prefix + key``, with the closest allowed key.
+    """
+    for key in table:
+        if key not in allowed:
+            raise InputError(
+                f"unknown key; {_hint(str(key), allowed)}expected one of {', '.join(allowed)}",
+                source=source,
+                field=f"{prefix}{key}",
+            )
+
+
+def check_choice(
+    value: Any, choices: Sequence[str], *, what: str, field: str, source: str | None = None
+) -> None:
+    """Refuse a ``value`` that is not one of ``choices`` (a method, an engine, ...).
+
+    Raises
+    ------
+    InputError
+        ``unknown <what> <value>; choose one of ...``, naming ``field``.
+    """
+    if value not in choices:
+        raise InputError(
+            f"unknown {what} {value!r}; {_hint(str(value), choices)}"
+            f"choose one of {', '.join(choices)}",
+            source=source,
+            field=field,
+        )

@@ -78,7 +78,7 @@ def edit(path: Path, old: str, new: str) -> None:
         ("files", "maps,3", "news,3", "duplicate file id 'news'"),
         ("toml", "capacity = 12.0", "capacity = -1.0", "caching.capacity: must be non-negative"),
         ("toml", "capacity = 12.0", "capacity = 12.0\ncache = 3", "caching.cache: unknown key"),
-        ("toml", 'files = "codesign-files.csv"', 'files = "gone.csv"', "gone.csv: cannot read"),
+        ("toml", 'files = "codesign-files.csv"', 'files = "gone.csv"', "gone.csv: file not found"),
     ],
 )
 def test_bad_inputs_exit_2(capsys, scenario_dir, file, old, new, words):

@@ -113,7 +113,7 @@ def test_scenario_tables_reject(tmp_path, instance, files, popularity, words):
 
 def test_missing_table_file(tmp_path, instance):
     table = {"capacity": 1.0, "files": "nope.csv", "popularity": "p.csv"}
-    with pytest.raises(InputError, match="nope.csv: cannot read"):
+    with pytest.raises(InputError, match="nope.csv: file not found"):
         load_catalogue(table, tmp_path, instance, instance.scores, "s.toml")
 
 

@@ -16,7 +16,6 @@ popularity table
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,73 +24,33 @@ import numpy as np
 
 from cachetraj.caching.catalogue import Catalogue
 from cachetraj.caching.zipf import zipf_catalogue
-from cachetraj.errors import InputError
+from cachetraj.errors import InputError, check_keys
 from cachetraj.instance import Instance
+from cachetraj.io.tables import number_column, read_table
 
 TABLE_KEYS = ("capacity", "capacity_fraction", "files", "popularity", "zipf")
 ZIPF_KEYS = ("files", "exponent", "locality", "seed", "sizes")
 
 
-def _rows(path: Path, columns: Sequence[str]) -> list[tuple[int, dict[str, str]]]:
-    """Rows of a CSV file as (line number, row) with the required columns present."""
-    source = str(path)
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as handle:
-            reader = csv.DictReader(handle)
-            header = [name.strip() for name in reader.fieldnames or []]
-            missing = [name for name in columns if name not in header]
-            if missing:
-                raise InputError(
-                    f"missing column(s) {', '.join(missing)}; found {', '.join(header) or 'none'}",
-                    source=source,
-                )
-            reader.fieldnames = header
-            rows = []
-            for row in reader:
-                if all(not (value or "").strip() for value in row.values()):
-                    continue  # blank line
-                rows.append((reader.line_num, {k: (row[k] or "").strip() for k in columns}))
-    except OSError as error:
-        raise InputError(f"cannot read: {error.strerror}", source=source) from None
-    except UnicodeDecodeError as error:
-        raise InputError(f"not a UTF-8 text file (byte {error.start})", source=source) from None
-    return rows
-
-
-def _number(text: str, source: str, field: str, line: int) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not np.isfinite(value):
-        problem = f"line {line}: {text!r} is not a finite number"
-        raise InputError(problem, source=source, field=field)
-    return value
-
-
 def read_files(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
     """File ids and sizes from a ``file,size`` CSV table."""
     source = str(path)
-    ids: list[str] = []
-    sizes: list[float] = []
+    frame = read_table(path, ("file", "size"))
+    sizes = number_column(frame, "size", source)
     seen: set[str] = set()
-    for line, row in _rows(path, ("file", "size")):
-        file = row["file"]
+    for line, file, size in zip(frame.index, frame["file"], sizes, strict=True):
         if not file:
             raise InputError(f"line {line}: empty file id", source=source, field="file")
         if file in seen:
             problem = f"line {line}: duplicate file id {file!r}"
             raise InputError(problem, source=source, field="file")
-        size = _number(row["size"], source, "size", line)
         if size < 0:
             problem = f"line {line}: file {file!r} has a negative size {size:g}"
             raise InputError(problem, source=source, field="size")
         seen.add(file)
-        ids.append(file)
-        sizes.append(size)
-    if not ids:
+    if not seen:
         raise InputError("no files listed", source=source)
-    return tuple(ids), np.array(sizes)
+    return tuple(frame["file"]), sizes
 
 
 def read_popularity(
@@ -103,27 +62,29 @@ def read_popularity(
     column_of = {str(file): f for f, file in enumerate(files)}
     matrix = np.zeros((len(locations), len(files)))
     seen: set[tuple[int, int]] = set()
-    for line, row in _rows(path, ("location", "file", "probability")):
-        if row["location"] not in row_of:
+    frame = read_table(path, ("location", "file", "probability"))
+    values = number_column(frame, "probability", source)
+    rows = zip(frame.index, frame["location"], frame["file"], values, strict=True)
+    for line, location, file, value in rows:
+        if location not in row_of:
             raise InputError(
-                f"line {line}: location {row['location']!r} is not declared in the scenario",
+                f"line {line}: location {location!r} is not declared in the scenario",
                 source=source,
                 field="location",
             )
-        if row["file"] not in column_of:
+        if file not in column_of:
             raise InputError(
-                f"line {line}: file {row['file']!r} is not declared in the files table",
+                f"line {line}: file {file!r} is not declared in the files table",
                 source=source,
                 field="file",
             )
-        i, f = row_of[row["location"]], column_of[row["file"]]
+        i, f = row_of[location], column_of[file]
         if (i, f) in seen:
             raise InputError(
-                f"line {line}: location {row['location']!r} and file {row['file']!r} listed twice",
+                f"line {line}: location {location!r} and file {file!r} listed twice",
                 source=source,
             )
         seen.add((i, f))
-        value = _number(row["probability"], source, "probability", line)
         if not 0 <= value <= 1:
             raise InputError(
                 f"line {line}: probability {value:g} is outside [0, 1]",
@@ -161,7 +122,7 @@ def load_catalogue(
     InputError
         On an unknown key, a missing or contradictory setting, or bad table contents.
     """
-    _check_keys(table, TABLE_KEYS, "caching.", source)
+    check_keys(table, TABLE_KEYS, source=source, prefix="caching.")
     capacity, fraction = _capacity(table, source)
     if "zipf" in table:
         if "files" in table or "popularity" in table:
@@ -197,18 +158,6 @@ def load_catalogue(
     return catalogue
 
 
-def _check_keys(
-    table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str, source: str
-) -> None:
-    for key in table:
-        if key not in allowed:
-            raise InputError(
-                f"unknown key; expected one of {', '.join(allowed)}",
-                source=source,
-                field=f"{prefix}{key}",
-            )
-
-
 def _capacity(table: Mapping[str, Any], source: str) -> tuple[float | None, float | None]:
     has_absolute, has_fraction = "capacity" in table, "capacity_fraction" in table
     if has_absolute == has_fraction:
@@ -236,7 +185,7 @@ def _zipf(
     if not isinstance(spec, Mapping):
         problem = "must be a table such as { files = 100 }"
         raise InputError(problem, source=source, field="caching.zipf")
-    _check_keys(spec, ZIPF_KEYS, "caching.zipf.", source)
+    check_keys(spec, ZIPF_KEYS, source=source, prefix="caching.zipf.")
     if "files" not in spec:
         raise InputError("missing", source=source, field="caching.zipf.files")
     seed = spec.get("seed", 0)

@@ -46,7 +46,7 @@ from typing import Any
 
 import pandas as pd
 
-from cachetraj.errors import InputError
+from cachetraj.errors import InputError, check_choice, check_keys
 from cachetraj.experiments.executors import Executor, make_executor
 from cachetraj.experiments.store import ResultStore, read_results, write_parquet
 
@@ -180,11 +180,7 @@ def load_sweep(path: str | Path) -> Sweep:
 
 def sweep_from_dict(data: Mapping[str, Any], *, base_dir: Path, source: str) -> Sweep:
     """Validate parsed sweep data (see the module docstring) and build the :class:`Sweep`."""
-    for key in data:
-        if key not in TOP_KEYS:
-            raise InputError(
-                f"unknown key; expected one of {', '.join(TOP_KEYS)}", source=source, field=key
-            )
+    check_keys(data, TOP_KEYS, source=source)
     name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise InputError("must be a string", source=source, field="name")
@@ -196,6 +192,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, base_dir: Path, source: str) -> 
             source=source,
             field="grid",
         )
+    check_keys(grid, tuple(PARAMETERS), source=source, prefix="grid.")
     grid = {key: _validate_values(key, values, source) for key, values in grid.items()}
     _validate_against_base(grid, base, source)
     return Sweep(base=base, grid=grid, name=name)
@@ -254,12 +251,6 @@ def _validate_base(data: Mapping[str, Any], base_dir: Path, source: str) -> dict
 
 def _validate_values(key: str, values: Any, source: str) -> list[Any]:
     field_name = f"grid.{key}"
-    if key not in PARAMETERS:
-        raise InputError(
-            f"unknown parameter; expected one of {', '.join(PARAMETERS)}",
-            source=source,
-            field=field_name,
-        )
     if not isinstance(values, list):
         raise InputError(
             f"must be a list, e.g. {key} = [{values!r}]", source=source, field=field_name
@@ -294,14 +285,9 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
         if needs is not None and not available[needs]:
             raise InputError(f"needs {what[needs]}", source=source, field=f"grid.{key}")
     choices = _caching_methods() if caching is not None else _utd_methods()
+    kind = "caching" if caching is not None else "UTD"
     for method in grid.get("method", []):
-        if method not in choices:
-            kind = "caching" if caching is not None else "UTD"
-            raise InputError(
-                f"unknown {kind} method {method!r}; choose one of {', '.join(choices)}",
-                source=source,
-                field="grid.method",
-            )
+        check_choice(method, choices, what=f"{kind} method", field="grid.method", source=source)
     if caching is not None and "engine" in grid:
         raise InputError(
             "applies to UTD exact solves; the caching methods have no engine choice",
@@ -310,12 +296,7 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
         )
     engines = _exact_engines()
     for engine in grid.get("engine", []):
-        if engine not in engines:
-            raise InputError(
-                f"unknown engine {engine!r}; choose one of {', '.join(engines)}",
-                source=source,
-                field="grid.engine",
-            )
+        check_choice(engine, engines, what="engine", field="grid.engine", source=source)
 
 
 def _caching_methods() -> tuple[str, ...]:

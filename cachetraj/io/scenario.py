@@ -19,7 +19,6 @@ Every key is checked: an unknown (e.g. misspelt) key is an error, not ignored.
 
 from __future__ import annotations
 
-import difflib
 import inspect
 import tomllib
 from collections.abc import Callable, Hashable, Mapping
@@ -29,8 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from cachetraj.caching.io import load_catalogue
-from cachetraj.errors import InputError
+from cachetraj.errors import InputError, check_keys
 from cachetraj.generate import paper_instance
 from cachetraj.instance import Instance
 from cachetraj.io.files import read_text
@@ -87,7 +85,7 @@ def load_scenario(path: str | Path) -> Scenario:
         document = tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"TOML syntax error: {error}", source=source) from None
-    _check_keys(document, TOP_KEYS, "", source)
+    check_keys(document, TOP_KEYS, source=source)
     name = document.get("name", path.stem)
     if not isinstance(name, str):
         raise InputError(f"must be a string, got {name!r}", source=source, field="name")
@@ -95,7 +93,7 @@ def load_scenario(path: str | Path) -> Scenario:
         raise InputError("must be a string", source=source, field="description")
 
     uav = _table(document, "uav", source)
-    _check_keys(uav, UAV_KEYS, "uav.", source)
+    check_keys(uav, UAV_KEYS, source=source, prefix="uav.")
     speed = _number(uav.get("speed_kmh", DEFAULT_SPEED_KMH), "uav.speed_kmh", source)
     if speed <= 0:
         raise InputError(f"must be positive, got {speed:g}", source=source, field="uav.speed_kmh")
@@ -113,7 +111,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if caching is not None and not isinstance(caching, dict):
         raise InputError("must be a table [caching]", source=source, field="caching")
     locations = _table(document, "locations", source)
-    _check_keys(locations, LOCATION_KEYS, "locations.", source)
+    check_keys(locations, LOCATION_KEYS, source=source, prefix="locations.")
     if ("file" in locations) == ("generate" in locations):
         raise InputError("give exactly one of file and generate", source=source, field="locations")
     if "file" in locations:
@@ -132,25 +130,14 @@ def load_scenario(path: str | Path) -> Scenario:
     catalogue = None
     if caching is not None:
         demand = np.array(instance.scores)
+        # deferred: the caching readers build on this package's table readers
+        from cachetraj.caching.io import load_catalogue
+
         catalogue = load_catalogue(caching, path.parent, instance, demand, source)
     return Scenario(instance=instance, path=path, table=document, catalogue=catalogue)
 
 
 # -- pieces ---------------------------------------------------------------------------------
-def _check_keys(
-    table: Mapping[str, Any], allowed: tuple[str, ...], prefix: str, source: str
-) -> None:
-    for key in table:
-        if key not in allowed:
-            close = difflib.get_close_matches(key, allowed, n=1)
-            hint = f"did you mean {close[0]!r}? " if close else ""
-            raise InputError(
-                f"unknown key; {hint}expected one of {', '.join(allowed)}",
-                source=source,
-                field=f"{prefix}{key}",
-            )
-
-
 def _table(document: Mapping[str, Any], key: str, source: str) -> Mapping[str, Any]:
     if key not in document:
         raise InputError(f"missing table [{key}]", source=source, field=key)
@@ -246,7 +233,7 @@ def _generate(spec: Any, budget: float, speed: float, name: str, source: str) ->
         if key not in _FROM_UAV
     }
     options = {key: value for key, value in spec.items() if key != "model"}
-    _check_keys(options, tuple(parameters), f"{field}.", source)
+    check_keys(options, tuple(parameters), source=source, prefix=f"{field}.")
     for key, parameter in parameters.items():
         if parameter.default is inspect.Parameter.empty and key not in options:
             raise InputError("missing", source=source, field=f"{field}.{key}")
