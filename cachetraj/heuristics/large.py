@@ -5,7 +5,9 @@ coordinates), and travel times are computed on demand with ``metric.pairs``, so 
 as ``n * k``. The tour is built by ratio insertion (score over added time) into the hops next
 to a location's neighbours, kept in a heap with lazy re-evaluation; then neighbour-list 2-opt
 and node moves (Or-opt of one location) shorten it and insertion refills the freed budget,
-until neither changes the tour or the time is up.
+until neither changes the tour or the time is up. The rest of the time goes to the iterated
+local search of :mod:`.ils` on a dense sub-matrix: of the whole tour and the locations near
+it while they number at most :data:`POOL_LIMIT`, else stretch by stretch along the tour.
 
 Times are taken as symmetric (every coordinate metric is) and a path whose direct
 start-to-end hop is over the budget is reported infeasible (the triangle inequality).
@@ -27,6 +29,8 @@ from cachetraj.result import Result
 NEIGHBOURS = 10
 #: Largest pool (tour and nearby locations) that the dense search polishes.
 POOL_LIMIT = 1200
+#: Tour locations per stretch when the tour is too long to polish whole.
+WINDOW = 150
 
 
 def large_heuristic(
@@ -69,8 +73,11 @@ def large_heuristic(
     t = tour.sequence()
     polished = 0
     pool = _pool(tour, POOL_LIMIT)
-    if len(pool) and time.perf_counter() < deadline:
-        t, polished = _polish(instance, pool, t, deadline, seed, max_iterations)
+    if time.perf_counter() < deadline:
+        if len(pool):
+            t, polished = _polish(instance, pool, t, deadline, seed, max_iterations)
+        else:
+            t, polished = _polish_stretches(instance, tour, deadline, seed, max_iterations)
     return Result.from_indices(
         instance,
         t,
@@ -125,6 +132,72 @@ def _polish(
         data, local[t], np.random.default_rng(seed), deadline, max_iterations
     )
     return pool[best], iterations
+
+
+def _polish_stretches(
+    instance: Instance,
+    tour: _Tour,
+    deadline: float,
+    seed: int,
+    max_iterations: int | None,
+) -> tuple[np.ndarray, int]:
+    """Iterated local search on stretches of a tour too long to polish whole.
+
+    A stretch of :data:`WINDOW` tour locations and the unvisited locations near it form a
+    path instance from the stretch's first to its last location, with the stretch's length
+    plus the tour's slack as budget; a better path replaces the stretch. Stretches go round
+    the tour, each pass shifted by half a window, until the deadline (one pass when
+    ``max_iterations`` caps each stretch's search).
+    """
+    from cachetraj.heuristics.ils import search
+
+    metric, scores = instance.metric, instance.scores
+    rng = np.random.default_rng(seed)
+    t = tour.sequence()
+    first, passes, iterations = 0, 0, 0
+    while time.perf_counter() < deadline:
+        if first >= len(t) - 2:  # round the tour: next pass, shifted by half a window
+            passes += 1
+            if max_iterations is not None:
+                break
+            first = (passes * WINDOW // 2) % WINDOW
+        last = min(first + WINDOW, len(t) - 1)
+        hops = metric.pairs(t[:-1], t[1:])
+        stretch = t[first : last + 1]
+        length = float(hops[first:last].sum())
+        # the budget the rest of the tour leaves, less the checker's tolerance: stretches
+        # are judged one at a time and their round-off must not add up over the budget
+        budget = length + max(0.0, instance.budget - float(hops.sum()) - BUDGET_TOL)
+        tour.load(t)
+        pool = np.concatenate((stretch, _nearest_unvisited(tour, stretch, WINDOW)))
+        times = metric.pairs(pool[:, None], pool[None, :])
+        np.fill_diagonal(times, 0.0)
+        data = TourData.of(times, scores[pool], budget)
+        left = max(1, int(np.ceil((len(t) - first) / WINDOW)))
+        stop = time.perf_counter() + (deadline - time.perf_counter()) / left
+        best, rounds, _ = search(
+            data, np.arange(len(stretch)), rng, min(deadline, stop), max_iterations
+        )
+        iterations += rounds
+        path = pool[best]
+        candidate = np.concatenate((t[:first], path, t[last + 1 :]))
+        gained = float(scores[path].sum() - scores[stretch].sum())
+        total = float(metric.pairs(candidate[:-1], candidate[1:]).sum())
+        better = gained > EPS or (gained > -EPS and total < hops.sum() - EPS)
+        if better and total <= instance.budget:
+            t, stretch = candidate, path
+        first += len(stretch) - 1
+    return t, iterations
+
+
+def _nearest_unvisited(tour: _Tour, stretch: np.ndarray, limit: int) -> np.ndarray:
+    """Up to ``limit`` unvisited scored neighbours of ``stretch``, nearest to it first."""
+    near = tour.neighbours.near[stretch].ravel()
+    order = np.argsort(tour.neighbours.time[stretch].ravel(), kind="stable")
+    near = near[order]
+    near = near[~tour.on[near] & (tour.scores[near] > 0)]
+    _, first = np.unique(near, return_index=True)
+    return near[np.sort(first)[:limit]]
 
 
 def _pair_times(instance: Instance):
