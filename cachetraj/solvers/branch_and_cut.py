@@ -2,8 +2,9 @@
 
 The Pyomo model (UTD, or the caching model that extends it) is translated generically
 (:mod:`cachetraj.solvers.translate`); a SCIP constraint handler then owns subtour elimination on
-the model's ``x`` / ``y`` variables, with the cut form of :mod:`cachetraj.models.utd`,
-``sum_{i in S, j not in S} x[i, j] >= y[k]``:
+the model's ``x`` / ``y`` variables, with the cut of :mod:`cachetraj.models.utd`,
+``sum_{i in S, j not in S} x[i, j] >= y[k]``, or its equivalent (given the flow rows)
+``sum_{i, j in S} x[i, j] <= sum_{i in S - k} y[i]`` where that has fewer terms:
 
 * at integer points (check and enforcement): the subtours of :func:`integer_subtours`;
 * at fractional LP points in every node (separation): min cuts of
@@ -13,7 +14,9 @@ Optional engine-side strengthening adds valid inequalities only, never a differe
 formulation: the 2-cycle cuts ``x[i, j] + x[j, i] <= y[i]`` (the subtour cuts of the
 two-element sets; off by default, they slowed the paper's instances down). A heuristic tour
 seeds SCIP as its first incumbent, and visit variables are branched first. SCIP's Gomory and
-aggregation separators and restarts are switched off (see :func:`_set_parameters`).
+aggregation separators are switched off, and SCIP restarts once after the root, where
+reduced-cost fixing with the start tour's value has removed most arcs (see
+:func:`_set_parameters`).
 """
 
 from __future__ import annotations
@@ -76,10 +79,12 @@ class SubtourHandler(Conshdlr):
         )
         self.free_slot = np.full(len(arcs), -1)
         self.free_slot[self.arc_free] = np.arange(len(self.arc_free))
-        self.visit_slot = {k: slot for slot, k in enumerate(self.visit_free)}
+        self.visit_free_slot = np.full(len(self.visit_base), -1)
+        self.visit_free_slot[self.visit_free] = np.arange(len(self.visit_free))
         self.out_arcs = {i: list(model.arcs_out[i]) for i in model.arcs_out}
         self.stats = {"cuts_integer": 0, "cuts_fractional": 0, "separation_calls": 0}
         self._transformed: tuple[list, list] | None = None
+        self._fixings: tuple | None = None
 
     # -- values and cuts -----------------------------------------------------------------
     def _transformed_vars(self) -> tuple[list, list]:
@@ -91,13 +96,33 @@ class SubtourHandler(Conshdlr):
             )
         return self._transformed
 
+    def _run_fixings(self) -> tuple[np.ndarray, np.ndarray]:
+        """Values of the free variables SCIP's presolve fixed in this run (NaN: not fixed).
+
+        A restart re-presolves, so the fixings are read again once per run; within a run a
+        fixed variable stays fixed and its value is a constant of every LP point and cut.
+        """
+        run = self.model.getNRuns()
+        if self._fixings is None or self._fixings[0] != run:
+            fixed = [
+                np.array([v.getLbGlobal() if v.getStatus() == "FIXED" else np.nan for v in vs])
+                for vs in self._transformed_vars()
+            ]
+            live = [np.flatnonzero(np.isnan(values)) for values in fixed]
+            self._fixings = (run, fixed, live)
+        return self._fixings[1]
+
     def _values(self, solution=None, *, lp: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Arc and visit values of a solution (``None``: the current LP or pseudo one)."""
         x, y = self.arc_base.copy(), self.visit_base.copy()
         arc_vars, visit_vars = self._transformed_vars()
-        if lp:  # the fast path, read straight from the LP columns
-            x[self.arc_free] = [var.getLPSol() for var in arc_vars]
-            y[self.visit_free] = [var.getLPSol() for var in visit_vars]
+        if lp:  # the fast path, read straight from the LP columns, once per unfixed one
+            arc_fixed, visit_fixed = self._run_fixings()
+            arc_live, visit_live = self._fixings[2]
+            arc_values, visit_values = arc_fixed.copy(), visit_fixed.copy()
+            arc_values[arc_live] = [arc_vars[slot].getLPSol() for slot in arc_live]
+            visit_values[visit_live] = [visit_vars[slot].getLPSol() for slot in visit_live]
+            x[self.arc_free], y[self.visit_free] = arc_values, visit_values
         else:
             get = self.model.getSolVal
             x[self.arc_free] = [get(solution, var) for var in arc_vars]
@@ -110,25 +135,25 @@ class SubtourHandler(Conshdlr):
         return integer_subtours(dict.fromkeys(arcs, 1.0), self.start, self.end)
 
     def _add_cut(self, members: set[int], k: int, *, force: bool) -> None:
-        """Add ``x(delta+(S)) >= y[k]`` as a global cut (in the LP and the cut pool)."""
-        arc_vars, visit_vars = self._transformed_vars()
-        lhs, terms = 0.0, []
-        for i in members:
-            for j in self.out_arcs[i]:
-                if j in members:
-                    continue
-                a = self.arc_index[(i, j)]
-                slot = self.free_slot[a]
-                if slot < 0:
-                    lhs -= self.arc_base[a]
-                else:
-                    terms.append((arc_vars[slot], 1.0))
-        if k in self.visit_slot:
-            terms.append((visit_vars[self.visit_slot[k]], -1.0))
+        """Add the subtour cut of ``(S, k)`` as a global cut (in the LP and the cut pool).
+
+        Of its two equivalent forms (equal once the flow rows ``x(delta+(i)) = y[i]`` of
+        ``S`` are summed) the one with fewer terms is added: ``x(delta+(S)) >= y[k]`` has
+        ``|S| (n - |S|)`` arcs at most, ``x(A(S)) <= y(S) - y[k]`` has ``|S|^2``.
+        """
+        inside = np.zeros(len(self.visit_base), dtype=bool)
+        inside[list(members)] = True
+        within = inside[self.tails] & inside[self.heads]
+        leaving = inside[self.tails] & ~inside[self.heads]
+        others = sorted(members - {k})
+        if within.sum() + len(others) < leaving.sum() + 1:
+            side, terms = self._row_terms(np.flatnonzero(within), others)
+            lhs, rhs = None, side  # x(A(S)) - y(S - k) <= 0
         else:
-            lhs += self.visit_base[k]
+            side, terms = self._row_terms(np.flatnonzero(leaving), [k])
+            lhs, rhs = side, None  # x(delta+(S)) - y[k] >= 0
         row = self.model.createEmptyRowUnspec(
-            name="subtour", lhs=lhs, rhs=None, local=False, removable=True
+            name="subtour", lhs=lhs, rhs=rhs, local=False, removable=True
         )
         self.model.cacheRowExtensions(row)
         for var, coef in terms:
@@ -137,6 +162,23 @@ class SubtourHandler(Conshdlr):
         self.model.addCut(row, forcecut=force)
         self.model.addPoolCut(row)
         self.model.releaseRow(row)
+
+    def _row_terms(self, arcs: np.ndarray, visits: list[int]) -> tuple[float, list]:
+        """Terms of ``x(arcs) - y(visits)`` and minus its constant (fixed variables)."""
+        arc_vars, visit_vars = self._transformed_vars()
+        arc_fixed, visit_fixed = self._run_fixings()
+        constant, terms = 0.0, []
+        for group, base, fixed, scip_vars, coef in (
+            (arcs, self.arc_base, arc_fixed, arc_vars, 1.0),
+            (np.array(visits, dtype=np.int64), self.visit_base, visit_fixed, visit_vars, -1.0),
+        ):
+            slots = self.free_slot[group] if coef > 0 else self.visit_free_slot[group]
+            # slot -1 (fixed in the model) picks the appended NaN, then the model's value
+            values = np.where(slots < 0, base[group], np.append(fixed, np.nan)[slots])
+            live = (slots >= 0) & np.isnan(values)
+            constant += coef * values[~live].sum()
+            terms += [(scip_vars[slot], coef) for slot in slots[live].tolist()]
+        return -constant, terms
 
     # -- SCIP callbacks ------------------------------------------------------------------
     def conscheck(
@@ -175,12 +217,11 @@ class SubtourHandler(Conshdlr):
         return {"result": SCIP_RESULT.SEPARATED if found else SCIP_RESULT.DIDNOTFIND}
 
     def conslock(self, constraint, locktype, nlockspos, nlocksneg):
-        # A cut x(delta+(S)) >= y[k]: lowering an x or raising a y can violate it.
-        arc_vars, visit_vars = self._transformed_vars()
-        for var in arc_vars:
-            self.model.addVarLocksType(var, locktype, nlockspos, nlocksneg)
-        for var in visit_vars:
-            self.model.addVarLocksType(var, locktype, nlocksneg, nlockspos)
+        # The cuts bound x and y from both sides (x(delta+(S)) >= y[k], x(A(S)) <= y(S - k)):
+        # moving any of them either way can violate one.
+        locks = nlockspos + nlocksneg
+        for var in (var for group in self._transformed_vars() for var in group):
+            self.model.addVarLocksType(var, locktype, locks, locks)
 
 
 def _split(variables: list, translation: Translation) -> tuple[np.ndarray, list[int], list]:
@@ -349,10 +390,13 @@ def _set_parameters(scip, translation: Translation, time_limit: float | None, se
     scip.setRealParam("numerics/feastol", feastol)
     scip.setIntParam("randomization/randomseedshift", seed)
     # Measured on the paper's instances: Gomory and aggregation cuts cost most of the root
-    # time and are almost never applied next to the subtour cuts; restarts drop the cuts.
+    # time and are almost never applied next to the subtour cuts.
     scip.setIntParam("separating/gomory/freq", -1)
     scip.setIntParam("separating/aggregation/freq", -1)
-    scip.setIntParam("presolving/maxrestarts", 0)
+    # One restart after the root: reduced-cost fixing with the start tour's value removes
+    # most arcs there (90 % and more of them on the paper's and OPLib instances), and only a
+    # restart takes them out of the LP; the subtour cuts found so far carry over as rows.
+    scip.setIntParam("presolving/maxrestarts", 1)
     # With a heuristic tour as start these heuristics found nothing in our runs, and on
     # kroA150 (22 350 arcs) they took 12 of SCIP's 30 s.
     for heuristic in ("farkasdiving", "randrounding", "shifting"):
