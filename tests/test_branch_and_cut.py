@@ -24,10 +24,11 @@ from cachetraj.solvers.exact import ENGINES, solve_exact
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.translate import translate
 
-#: the default engine, and SCIP searching on its own (no shortcut, no start; 2-cycle rows)
+#: the default engine, and SCIP searching on its own (no shortcut, no start; 2-cycle rows;
+#: max-flow separation at every depth)
 CONFIGS = {
     "default": {},
-    "search": {"trivial": False, "incumbent": False, "strengthen": True},
+    "search": {"trivial": False, "incumbent": False, "strengthen": True, "flow_depth": None},
     "integer-cuts-only": {"trivial": False, "incumbent": False, "fractional": False},
 }
 

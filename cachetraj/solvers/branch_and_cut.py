@@ -7,8 +7,8 @@ the model's ``x`` / ``y`` variables, with the cut of :mod:`cachetraj.models.utd`
 ``sum_{i, j in S} x[i, j] <= sum_{i in S - k} y[i]`` where that has fewer terms:
 
 * at integer points (check and enforcement): the subtours of :func:`integer_subtours`;
-* at fractional LP points in every node (separation): min cuts of
-  :func:`~cachetraj.solvers.fractional.fractional_subtours`.
+* at fractional LP points (separation): connected components in every node, and min cuts
+  of :func:`~cachetraj.solvers.fractional.fractional_subtours` at the root.
 
 Optional engine-side strengthening adds valid inequalities only, never a different
 formulation: the 2-cycle cuts ``x[i, j] + x[j, i] <= y[i]`` (the subtour cuts of the
@@ -53,6 +53,9 @@ class SubtourHandler(Conshdlr):
         Separate violated cuts at fractional LP points too (not only at integer ones).
     tolerance
         Smallest violation of a fractional cut worth adding.
+    flow_depth
+        Deepest tree level at which fractional points get the max-flow search; deeper ones
+        only the connected-component test (``None``: max-flow at every depth).
     """
 
     def __init__(
@@ -62,10 +65,12 @@ class SubtourHandler(Conshdlr):
         *,
         fractional: bool = True,
         tolerance: float = 0.05,
+        flow_depth: int | None = 0,
     ):
         self.start, self.end = model.start, model.end
         self.fractional = fractional
         self.tolerance = tolerance
+        self.flow_depth = flow_depth
         arcs = list(model.A)
         self.arc_index = {arc: a for a, arc in enumerate(arcs)}
         self.tails = np.array([i for i, _ in arcs], dtype=np.int64)
@@ -208,8 +213,16 @@ class SubtourHandler(Conshdlr):
             return {"result": SCIP_RESULT.DIDNOTRUN}
         self.stats["separation_calls"] += 1
         x, y = self._values(lp=True)
+        deep = self.flow_depth is not None and self.model.getDepth() > self.flow_depth
         found = fractional_subtours(
-            self.tails, self.heads, x, y, self.start, self.end, tolerance=self.tolerance
+            self.tails,
+            self.heads,
+            x,
+            y,
+            self.start,
+            self.end,
+            tolerance=self.tolerance,
+            max_flow=not deep,
         )
         for members, k in found:
             self._add_cut(members, k, force=False)
@@ -270,6 +283,7 @@ def solve_model(
     fractional: bool = True,
     strengthen: bool = False,
     tolerance: float = 0.05,
+    flow_depth: int | None = 0,
     visits_first: bool = True,
     verbose: bool = False,
 ) -> dict[str, Any]:
@@ -294,6 +308,11 @@ def solve_model(
         Add the 2-cycle cuts :func:`add_two_cycle_cuts`.
     tolerance
         Smallest violation of a fractional cut worth adding.
+    flow_depth
+        Deepest tree level with the max-flow search for fractional cuts; below it only
+        connected components are cut (``None``: every level). Measured on the paper's
+        80-node instances and kroA150-gen3: max-flow at the root only halved the total time
+        against every level, with about as many nodes.
     visits_first
         Branch on visit variables ``y`` before arc variables.
     verbose
@@ -317,7 +336,9 @@ def solve_model(
     if not verbose:
         scip.hideOutput()
     stats["two_cycle_rows"] = add_two_cycle_cuts(model, translation) if strengthen else 0
-    handler = SubtourHandler(model, translation, fractional=fractional, tolerance=tolerance)
+    handler = SubtourHandler(
+        model, translation, fractional=fractional, tolerance=tolerance, flow_depth=flow_depth
+    )
     scip.includeConshdlr(
         handler,
         "subtours",
@@ -453,7 +474,7 @@ def solve_scip(
         it fits the budget it is optimal and no search is needed.
     **options
         Passed to :func:`solve_model` (``fractional``, ``strengthen``, ``tolerance``,
-        ``visits_first``, ``verbose``).
+        ``flow_depth``, ``visits_first``, ``verbose``).
 
     Returns
     -------
