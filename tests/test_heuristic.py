@@ -11,7 +11,7 @@ from hypothesis import given, settings
 
 from cachetraj import InputError, Instance, check, check_result
 from cachetraj.heuristics import tour_ops
-from cachetraj.heuristics.local_search import improve
+from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.io import read_kul
 from cachetraj.methods import solve
@@ -80,6 +80,58 @@ def test_moves_report_their_exact_effect(instance):
     shorter = tour_ops.shorten(data, t)
     assert sorted(shorter) == sorted(t) and shorter[0] == t[0] and shorter[-1] == t[-1]
     assert tour_ops.length(data, shorter) <= base + 1e-9
+
+
+@settings(max_examples=150, deadline=None)
+@given(tiny_instances(max_n=10))
+def test_listed_moves_touch_only_their_hops(instance):
+    # shorten applies several listed moves per pass: each must change the tour by its delta
+    # and leave every hop outside its range as it was, so non-overlapping moves add up
+    rng = np.random.default_rng(len(instance.ids))
+    data = TourData.of(instance.times, instance.scores, np.inf)
+    inner = [int(k) for k in instance.customers]
+    rng.shuffle(inner)
+    t = np.array([instance.start, *inner, instance.end])
+    base = tour_ops.length(data, t)
+    for delta, low, high, move in tour_ops.improving_moves(data, t):
+        assert delta < 0
+        moved = (
+            tour_ops.apply_two_opt(t, *move) if len(move) == 2 else tour_ops.apply_or_opt(t, move)
+        )
+        assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
+        outside = [h for h in range(len(t) - 1) if h < low or h > high]
+        assert [(t[h], t[h + 1]) for h in outside] == [(moved[h], moved[h + 1]) for h in outside]
+
+
+def _insert_naively(data, t, open_):
+    # the ratio insertion recomputed from scratch at every step
+    while True:
+        candidates = np.flatnonzero(open_)
+        if len(candidates) == 0:
+            return t
+        cost = tour_ops.insertion_costs(data, t, candidates)
+        hop = cost.argmin(axis=1)
+        cheapest = cost[np.arange(len(candidates)), hop]
+        fits = cheapest <= data.budget - tour_ops.length(data, t) + 1e-6
+        if not fits.any():
+            return t
+        ratio = data.scores[candidates] / np.maximum(cheapest, tour_ops.EPS)
+        ratio[cheapest <= tour_ops.EPS] = np.inf
+        ratio[~fits] = -np.inf
+        c = int(ratio.argmax())
+        t = np.insert(t, hop[c] + 1, candidates[c])
+        open_[candidates[c]] = False
+
+
+@settings(max_examples=150, deadline=None)
+@given(tiny_instances(max_n=10))
+def test_incremental_insertion_matches_recomputed_costs(instance):
+    data = TourData.of(instance.times, instance.scores, instance.budget)
+    t = np.array([instance.start, instance.end])
+    if tour_ops.length(data, t) > instance.budget + 1e-6:
+        return
+    fast, _ = tour_ops.insert_greedily(data, t, open_mask(data, t))
+    assert fast.tolist() == _insert_naively(data, t, open_mask(data, t)).tolist()
 
 
 def test_improve_never_loses(tiny_closed):

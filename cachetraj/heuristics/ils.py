@@ -163,8 +163,9 @@ def _perturb_and_repair(
             removed = np.arange(first, first + size)
         else:
             removed = 1 + rng.choice(interior, size=size, replace=False)
-        kept = np.delete(t, removed)
-        out = t[removed]
+        keep = np.ones(len(t), dtype=bool)
+        keep[removed] = False
+        kept, out = t[keep], t[removed]
     else:
         kept, out = t, np.array([], dtype=int)
     open_ = open_mask(data, kept)

@@ -40,6 +40,19 @@ def length(data: TourData, t: np.ndarray) -> float:
     return float(data.times[t[:-1], t[1:]].sum())
 
 
+def _two_opt_deltas(data: TourData, t: np.ndarray, sub: np.ndarray) -> np.ndarray:
+    # delta[i, j]: length change of reversing t[i + 1 : j + 1]; inf where j < i + 2
+    hops = len(t) - 1
+    w = np.diagonal(sub, 1)
+    delta = sub[:-1, :-1] + sub[1:, 1:] - w[:, None] - w[None, :]
+    if not data.symmetric:
+        forward, backward = _prefix_sums(sub)
+        delta += backward[None, :-1] - backward[1:, None]
+        delta -= forward[None, :-1] - forward[1:, None]
+    delta[~_upper(hops, 2)] = np.inf
+    return delta
+
+
 def best_two_opt(data: TourData, t: np.ndarray, sub: np.ndarray | None = None):
     """Best reversal of ``t[i + 1 : j + 1]``: ``(delta, i, j)``, ``delta >= 0`` if none helps.
 
@@ -49,15 +62,8 @@ def best_two_opt(data: TourData, t: np.ndarray, sub: np.ndarray | None = None):
     if hops < 3:
         return 0.0, 0, 0
     sub = data.times[t][:, t] if sub is None else sub
-    w = np.diagonal(sub, 1)
-    delta = sub[:-1, :-1] + sub[1:, 1:] - w[:, None] - w[None, :]
-    if not data.symmetric:
-        forward, backward = _prefix_sums(sub)
-        delta += backward[None, :-1] - backward[1:, None]
-        delta -= forward[None, :-1] - forward[1:, None]
-    delta[~_upper(hops, 2)] = np.inf
-    best = int(np.argmin(delta))
-    i, j = divmod(best, hops)
+    delta = _two_opt_deltas(data, t, sub)
+    i, j = divmod(int(delta.argmin()), hops)
     return float(delta[i, j]), i, j
 
 
@@ -66,6 +72,34 @@ def apply_two_opt(t: np.ndarray, i: int, j: int) -> np.ndarray:
     out = t.copy()
     out[i + 1 : j + 1] = t[i + 1 : j + 1][::-1]
     return out
+
+
+def _or_opt_deltas(data: TourData, t: np.ndarray, sub: np.ndarray, max_segment: int):
+    # (delta, size, reverse) per segment size and direction; delta[k, j]: length change
+    # of moving t[k + 1 : k + 1 + size] between t[j] and t[j + 1] (inf where it overlaps)
+    hops = len(t) - 1
+    w = np.diagonal(sub, 1)
+    if not data.symmetric:
+        forward, backward = _prefix_sums(sub)
+    for size in range(1, max_segment + 1):
+        count = hops - size  # segments t[k + 1 : k + 1 + size], k = 0 .. count - 1
+        if count < 1:
+            break
+        # removing the segment joins t[k] to t[k + size + 1]
+        gain = w[:count] + w[size:hops] - np.diagonal(sub, size + 1)
+        blocked = _band(count, hops, size)
+        delta = sub[:hops, 1 : count + 1].T + sub[size:hops, 1:] - w[None, :] - gain[:, None]
+        delta[blocked] = np.inf
+        yield delta, size, False
+        if size > 1:
+            delta = sub[:hops, size:hops].T + sub[1 : count + 1, 1:] - w[None, :] - gain[:, None]
+            if not data.symmetric:
+                first = np.arange(1, count + 1)
+                last = first + size - 1
+                inner = (backward[last] - backward[first]) - (forward[last] - forward[first])
+                delta += inner[:, None]
+            delta[blocked] = np.inf
+            yield delta, size, True
 
 
 def best_or_opt(
@@ -78,34 +112,11 @@ def best_or_opt(
     """
     hops = len(t) - 1
     sub = data.times[t][:, t] if sub is None else sub
-    w = np.diagonal(sub, 1)
     best = (0.0, (0, 0, 0, False))
-    if not data.symmetric:
-        forward, backward = _prefix_sums(sub)
-    for size in range(1, max_segment + 1):
-        count = hops - size  # segments t[k + 1 : k + 1 + size], k = 0 .. count - 1
-        if count < 1:
-            break
-        # removing the segment joins t[k] to t[k + size + 1]
-        gain = w[:count] + w[size:hops] - np.diagonal(sub, size + 1)
-        forward_cost = sub[:hops, 1 : count + 1].T + sub[size:hops, 1:] - w[None, :]
-        options = [(forward_cost, False)]
-        if size > 1:
-            reverse_cost = sub[:hops, size:hops].T + sub[1 : count + 1, 1:] - w[None, :]
-            if not data.symmetric:
-                first = np.arange(1, count + 1)
-                last = first + size - 1
-                inner = (backward[last] - backward[first]) - (forward[last] - forward[first])
-                reverse_cost = reverse_cost + inner[:, None]
-            options.append((reverse_cost, True))
-        blocked = _band(count, hops, size)
-        for cost, reverse in options:
-            delta = cost - gain[:, None]
-            delta[blocked] = np.inf
-            flat = int(np.argmin(delta))
-            k, j = divmod(flat, hops)
-            if delta[k, j] < best[0]:
-                best = (float(delta[k, j]), (k + 1, size, j, reverse))
+    for delta, size, reverse in _or_opt_deltas(data, t, sub, max_segment):
+        k, j = divmod(int(delta.argmin()), hops)
+        if delta[k, j] < best[0]:
+            best = (float(delta[k, j]), (k + 1, size, j, reverse))
     return best
 
 
@@ -124,15 +135,63 @@ def apply_or_opt(t: np.ndarray, move: tuple) -> np.ndarray:
 def shorten(
     data: TourData, t: np.ndarray, max_segment: int = 3, deadline: float = np.inf
 ) -> np.ndarray:
-    """Best-improvement 2-opt and Or-opt until neither shortens the tour (or the deadline)."""
+    """2-opt and Or-opt until neither shortens the tour (or the deadline).
+
+    Each pass prices both neighbourhoods once and applies, best first, every improving
+    move among the :data:`MOVES_PER_PASS` best of each kind that touches no hop another
+    applied move touches; such moves do not interact, so their deltas add up.
+    """
     while time.perf_counter() < deadline:
-        sub = data.times[t][:, t]
-        delta_2, i, j = best_two_opt(data, t, sub)
-        delta_or, move = best_or_opt(data, t, max_segment, sub)
-        if min(delta_2, delta_or) >= -EPS:
+        moves = improving_moves(data, t, max_segment)
+        if not moves:
             return t
-        t = apply_two_opt(t, i, j) if delta_2 <= delta_or else apply_or_opt(t, move)
+        taken: list[tuple[int, int]] = []
+        for _, low, high, move in moves:
+            if all(high < a or low > b for a, b in taken):
+                taken.append((low, high))
+                t = apply_two_opt(t, *move) if len(move) == 2 else apply_or_opt(t, move)
     return t
+
+
+#: Improving moves of each neighbourhood (and segment size) considered per shortening pass.
+MOVES_PER_PASS = 6
+
+
+def improving_moves(data: TourData, t: np.ndarray, max_segment: int = 3) -> list[tuple]:
+    """Improving 2-opt and Or-opt moves, best first: ``(delta, first hop, last hop, move)``.
+
+    ``move`` is ``(i, j)`` for :func:`apply_two_opt` or ``(i, size, j, reverse)`` for
+    :func:`apply_or_opt`; a move changes only the hops ``first .. last`` and permutes the
+    locations between them. At most :data:`MOVES_PER_PASS` per neighbourhood.
+    """
+    hops = len(t) - 1
+    if hops < 3:
+        return []
+    sub = data.times[t][:, t]
+    moves = []
+    delta = _two_opt_deltas(data, t, sub)
+    for flat in _smallest(delta):
+        i, j = divmod(flat, hops)
+        moves.append((float(delta[i, j]), i, j, (i, j)))
+    for delta, size, reverse in _or_opt_deltas(data, t, sub, max_segment):
+        for flat in _smallest(delta):
+            k, j = divmod(flat, hops)
+            low, high = min(j, k), max(j, k + size)
+            moves.append((float(delta[k, j]), low, high, (k + 1, size, j, reverse)))
+    moves.sort(key=lambda move: move[0])
+    return moves
+
+
+def _smallest(delta: np.ndarray) -> list[int]:
+    # flat indices of the (at most MOVES_PER_PASS) most negative entries below -EPS
+    flat = delta.ravel()
+    if flat.min() >= -EPS:
+        return []
+    if flat.size > MOVES_PER_PASS:
+        flat_index = np.argpartition(flat, MOVES_PER_PASS)[:MOVES_PER_PASS]
+    else:
+        flat_index = np.arange(flat.size)
+    return [int(f) for f in flat_index if flat[f] < -EPS]
 
 
 def insertion_costs(data: TourData, t: np.ndarray, candidates: np.ndarray) -> np.ndarray:
@@ -156,31 +215,39 @@ def insert_greedily(
     ``noise > 0`` each ratio is multiplied by a uniform factor in ``[1 - noise, 1 + noise]``
     (drawn from ``rng``), for diversification. Returns the tour and whether it changed.
     """
+    candidates = np.flatnonzero(open_)
+    if len(candidates) == 0:
+        return t, False
+    times = data.times
+    slack = data.budget - length(data, t) + BUDGET_TOL
+    cost = insertion_costs(data, t, candidates)
+    scores = data.scores[candidates]
     changed = False
-    total = length(data, t)
-    while True:
-        candidates = np.flatnonzero(open_)
-        if len(candidates) == 0:
-            return t, changed
-        cost = insertion_costs(data, t, candidates)
-        hop = np.argmin(cost, axis=1)
+    while len(candidates):
+        hop = cost.argmin(axis=1)
         cheapest = cost[np.arange(len(candidates)), hop]
-        fits = cheapest <= data.budget - total + BUDGET_TOL
+        fits = cheapest <= slack
         if not fits.any():
-            return t, changed
-        with np.errstate(divide="ignore"):
-            ratio = np.where(
-                cheapest > EPS, data.scores[candidates] / np.maximum(cheapest, EPS), np.inf
-            )
+            break
+        ratio = scores / np.maximum(cheapest, EPS)
+        ratio[cheapest <= EPS] = np.inf
         if noise > 0:
             ratio = ratio * rng.uniform(1 - noise, 1 + noise, len(ratio))
         ratio[~fits] = -np.inf
-        c = int(np.argmax(ratio))
-        node = candidates[c]
-        t = np.insert(t, hop[c] + 1, node)
-        total += float(cheapest[c])
+        c = int(ratio.argmax())
+        node, h = int(candidates[c]), int(hop[c])
+        a, b = t[h], t[h + 1]
+        t = np.concatenate((t[: h + 1], [node], t[h + 1 :]))
+        slack -= float(cheapest[c])
         open_[node] = False
         changed = True
+        # only hop h changed: it became (a, node) and (node, b)
+        keep = np.arange(len(candidates)) != c
+        candidates, scores, cost = candidates[keep], scores[keep], cost[keep]
+        left = times[a, candidates] + times[candidates, node] - times[a, node]
+        right = times[node, candidates] + times[candidates, b] - times[node, b]
+        cost = np.concatenate((cost[:, :h], left[:, None], right[:, None], cost[:, h + 1 :]), 1)
+    return t, changed
 
 
 def best_swap(
@@ -243,8 +310,8 @@ def best_swap(
 def apply_swap(t: np.ndarray, move: tuple[int, int, int]) -> np.ndarray:
     """The tour after a :func:`best_swap` move."""
     position, node, hop = move
-    rest = np.delete(t, position)
-    return np.insert(rest, hop + 1, node)
+    rest = np.concatenate((t[:position], t[position + 1 :]))
+    return np.concatenate((rest[: hop + 1], [node], rest[hop + 1 :]))
 
 
 def _prefix_sums(sub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
