@@ -11,7 +11,8 @@ Printed: one row per D_max with each engine's solved count and mean time, and th
 loop time / SCIP time (a lower bound where the loop hit its cap, marked ``>``); a last row
 totals every run. With
 ``--ablation`` the SCIP engine also runs with one ingredient switched off at a time (start
-incumbent, visit-all shortcut, fractional separation) or the 2-cycle rows switched on.
+incumbent, visit-all shortcut, fractional separation, the restart after the root, max-flow
+separation at the root only) or the 2-cycle rows switched on.
 
     python benchmarks/bench_exact.py                                   # Table I, n = 80
     python benchmarks/bench_exact.py --n 50 --seeds 0 1 2 --loop-cap 30
@@ -41,6 +42,8 @@ ABLATION = {
     "scip-no-trivial": {"trivial": False},
     "scip-with-2cycle": {"strengthen": True},
     "scip-integer-cuts-only": {"fractional": False},
+    "scip-no-restart": {"restart": False},
+    "scip-flow-every-node": {"flow_depth": None},
 }
 
 

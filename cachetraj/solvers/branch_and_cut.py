@@ -284,6 +284,7 @@ def solve_model(
     strengthen: bool = False,
     tolerance: float = 0.05,
     flow_depth: int | None = 0,
+    restart: bool = True,
     visits_first: bool = True,
     verbose: bool = False,
 ) -> dict[str, Any]:
@@ -313,6 +314,8 @@ def solve_model(
         connected components are cut (``None``: every level). Measured on the paper's
         80-node instances and kroA150-gen3: max-flow at the root only halved the total time
         against every level, with about as many nodes.
+    restart
+        Let SCIP restart once after the root (see :func:`_set_parameters`).
     visits_first
         Branch on visit variables ``y`` before arc variables.
     verbose
@@ -352,7 +355,7 @@ def solve_model(
     if visits_first:
         for var in handler.visit_vars:
             scip.chgVarBranchPriority(var, 10)
-    _set_parameters(scip, translation, time_limit, seed)
+    _set_parameters(scip, translation, time_limit, seed, restart=restart)
     if start_tour is not None:
         _add_start(model, translation, start_tour)
     scip.optimize()
@@ -404,7 +407,9 @@ def _plain_bound(value: float, translation: Translation) -> float | None:
     return float(value) + translation.objective_constant
 
 
-def _set_parameters(scip, translation: Translation, time_limit: float | None, seed: int) -> None:
+def _set_parameters(
+    scip, translation: Translation, time_limit: float | None, seed: int, *, restart: bool
+) -> None:
     # SCIP's feasibility test is relative to a row's side: keep the budget row's absolute
     # slack within BUDGET_TOL / 10 so that its tours pass the checker.
     feastol = min(1e-6, max(1e-10, 0.1 * BUDGET_TOL / max(1.0, translation.largest_side)))
@@ -417,7 +422,7 @@ def _set_parameters(scip, translation: Translation, time_limit: float | None, se
     # One restart after the root: reduced-cost fixing with the start tour's value removes
     # most arcs there (90 % and more of them on the paper's and OPLib instances), and only a
     # restart takes them out of the LP; the subtour cuts found so far carry over as rows.
-    scip.setIntParam("presolving/maxrestarts", 1)
+    scip.setIntParam("presolving/maxrestarts", 1 if restart else 0)
     # With a heuristic tour as start these heuristics found nothing in our runs, and on
     # kroA150 (22 350 arcs) they took 12 of SCIP's 30 s.
     for heuristic in ("farkasdiving", "randrounding", "shifting"):
@@ -474,7 +479,7 @@ def solve_scip(
         it fits the budget it is optimal and no search is needed.
     **options
         Passed to :func:`solve_model` (``fractional``, ``strengthen``, ``tolerance``,
-        ``flow_depth``, ``visits_first``, ``verbose``).
+        ``flow_depth``, ``restart``, ``visits_first``, ``verbose``).
 
     Returns
     -------
