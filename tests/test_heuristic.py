@@ -134,6 +134,19 @@ def test_incremental_insertion_matches_recomputed_costs(instance):
     assert fast.tolist() == _insert_naively(data, t, open_mask(data, t)).tolist()
 
 
+@settings(max_examples=150, deadline=None)
+@given(tiny_instances(max_n=10))
+def test_cutting_back_fits_the_budget(instance):
+    # the loosened-budget perturbation cuts an over-long tour back with drop_until_fits
+    data = TourData.of(instance.times, instance.scores, instance.budget)
+    t = np.array([instance.start, *instance.customers, instance.end])
+    if tour_ops.length(data, t[[0, -1]]) > instance.budget + 1e-6:
+        return
+    cut = tour_ops.drop_until_fits(data, t)
+    check(instance, instance.ids_of(cut))
+    assert set(cut.tolist()) <= set(t.tolist()) and cut[0] == t[0] and cut[-1] == t[-1]
+
+
 def test_improve_never_loses(tiny_closed):
     data = TourData.of(tiny_closed.times, tiny_closed.scores, tiny_closed.budget)
     start = np.array([0, 1, 0])

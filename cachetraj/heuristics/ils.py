@@ -1,13 +1,14 @@
 """``heuristic``: iterated local search for the orienteering problem (closed tours and paths).
 
-Each iteration perturbs the current tour (removes a random segment or random locations),
-repairs it by noisy ratio insertion that keeps the removed locations out, and descends to a
-local optimum of :func:`~cachetraj.heuristics.local_search.improve` (insertion, 2-opt,
-Or-opt, exchanges). A tour replaces the current one if its score is within
-:data:`ACCEPT` of the best (record-to-record travel); after a run of iterations without a
-new best the search restarts, alternately from the best tour and from a noisy construction.
-Perturbations grow with the number of iterations since the last new best, up to the whole
-tour. Every move is priced in one numpy pass over the tour's submatrix (:mod:`.tour_ops`).
+Each iteration perturbs the current tour (removes a random segment or random locations,
+then repairs it by noisy ratio insertion that keeps the removed locations out; or, in a
+share :data:`LOOSEN` of the iterations, fills it up to a randomly loosened budget and cuts
+it back) and descends to a local optimum of
+:func:`~cachetraj.heuristics.local_search.improve` (insertion, 2-opt, Or-opt, exchanges).
+A tour replaces the current one if its score is within :data:`ACCEPT` of the best
+(record-to-record travel); after a run of iterations without a new best the search
+restarts, alternately from the best tour and from a noisy construction. Perturbations grow
+with the number of iterations since the last new best, up to the whole tour. Every move is priced in one numpy pass over the tour's submatrix (:mod:`.tour_ops`).
 
 Determinism: every random choice comes from ``numpy.random.default_rng(seed)``, so the same
 seed and the same number of iterations give the same tour. A wall-clock limit makes the
@@ -17,6 +18,7 @@ that depends on the seed alone.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Hashable, Sequence
 
@@ -46,6 +48,10 @@ ACCEPT = 0.97
 NOISE = 0.3
 #: Relative noise on the insertion ratios of a fresh restart.
 FRESH_NOISE = 0.6
+#: Share of perturbations that pass through a looser budget instead of removing locations.
+LOOSEN = 0.3
+#: Largest relative budget increase of such a perturbation.
+LOOSEN_MAX = 0.2
 
 
 def heuristic(
@@ -155,6 +161,8 @@ def _perturb_and_repair(
     data: TourData, t: np.ndarray, rng: np.random.Generator, stale: int, deadline: float
 ) -> np.ndarray:
     interior = len(t) - 2
+    if rng.random() < LOOSEN:
+        return _loosen_and_repair(data, t, rng, deadline)
     if interior > 0:
         most = max(1, min(interior, 1 + interior * min(stale, GROW_OVER) // GROW_OVER))
         size = int(rng.integers(1, most + 1))
@@ -172,6 +180,18 @@ def _perturb_and_repair(
     open_[out] = False
     repaired, _ = tour_ops.insert_greedily(data, kept, open_, noise=NOISE, rng=rng)
     return improve(data, repaired, deadline)
+
+
+def _loosen_and_repair(
+    data: TourData, t: np.ndarray, rng: np.random.Generator, deadline: float
+) -> np.ndarray:
+    # Strategic oscillation: the local optimum of a budget up to LOOSEN_MAX larger may take
+    # in a far region worth more than the cheap locations near the route; cutting it back
+    # to the budget by lowest score per saved time keeps that region if it pays. Removal
+    # moves alone cannot get there: every step that drops cheap locations loses score.
+    looser = data.budget * (1 + rng.uniform(0, LOOSEN_MAX))
+    wide = improve(dataclasses.replace(data, budget=looser), t, deadline)
+    return improve(data, tour_ops.drop_until_fits(data, wide), deadline)
 
 
 def _fresh_start(

@@ -250,6 +250,19 @@ def insert_greedily(
     return t, changed
 
 
+def drop_until_fits(data: TourData, t: np.ndarray) -> np.ndarray:
+    """Remove the location of lowest score per saved time until the tour fits the budget."""
+    total = length(data, t)
+    times, scores = data.times, data.scores
+    while total > data.budget + BUDGET_TOL and len(t) > 2:
+        before, inner, after = t[:-2], t[1:-1], t[2:]
+        saved = times[before, inner] + times[inner, after] - times[before, after]
+        p = int((scores[inner] / np.maximum(saved, EPS)).argmin())
+        t = np.concatenate((t[: p + 1], t[p + 2 :]))
+        total -= float(saved[p])
+    return t
+
+
 def best_swap(
     data: TourData, t: np.ndarray, open_: np.ndarray
 ) -> tuple[tuple[float, float], tuple[int, int, int]] | None:
