@@ -8,7 +8,8 @@ it back) and descends to a local optimum of
 A tour replaces the current one if its score is within :data:`ACCEPT` of the best
 (record-to-record travel); after a run of iterations without a new best the search
 restarts, alternately from the best tour and from a noisy construction. Perturbations grow
-with the number of iterations since the last new best, up to the whole tour. Every move is priced in one numpy pass over the tour's submatrix (:mod:`.tour_ops`).
+with the number of iterations since the last new best, up to the whole tour. Every move is
+priced in one numpy pass over the tour's submatrix (:mod:`.tour_ops`).
 
 Determinism: every random choice comes from ``numpy.random.default_rng(seed)``, so the same
 seed and the same number of iterations give the same tour. A wall-clock limit makes the
