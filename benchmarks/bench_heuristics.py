@@ -3,10 +3,12 @@
 Methods, in one process on the same instances: the paper's greedy (``greedy``: reward / new
 total time; ``greedy-added``: reward / added time), ``greedy-2opt``, the iterated local
 search ``heuristic`` and, if installed, PyVRP 0.14 set up as an orienteering solver
-(``/work/shared/PEERS.md``); the last two get the same time. Gaps are measured against
-the optimum of the exact solver (SCIP branch-and-cut if available, else the HiGHS loop),
-cached in a CSV so reruns are cheap. Instances whose optimum is not proven are measured
-against the best score known (the exact solver's tour or any heuristic's) and counted apart.
+(``/work/shared/PEERS.md``); the last two get the same time, ``--runs`` times per instance
+with distinct seeds (one run per instance is too noisy to compare mean gaps of a tenth of a
+percent). Gaps are measured against the optimum of the exact solver (SCIP branch-and-cut if
+available, else the HiGHS loop), cached in a CSV so reruns are cheap. Instances whose
+optimum is not proven are measured against the best score known (the exact solver's tour or
+any heuristic's) and counted apart.
 
 ``--large`` instead runs 1 000 and 10 000 locations: time, peak memory (tracemalloc, in a
 separate run) and score of the candidate-list ``heuristic`` against ``greedy-added`` (which
@@ -14,7 +16,7 @@ needs the dense matrix, so it only runs up to ``--greedy-cap`` locations).
 
 Usage::
 
-    python benchmarks/bench_heuristics.py --seeds 5 --time 0.5
+    python benchmarks/bench_heuristics.py --seeds 5 --time 0.5 --runs 3
     python benchmarks/bench_heuristics.py --large --time 10
 """
 
@@ -138,26 +140,28 @@ def run_paper(args) -> None:
         instance = paper_instance(n, budget, seed=seed)
         _ = instance.times  # built once, outside every method's clock
         best = optimum(instance, (n, seed, float(budget)), cache, cache_path, args.exact_time)
-        scores = {}
-        for method in ("greedy", "greedy-added", "greedy-2opt", "heuristic"):
+        scores = []  # (method, run, score, seconds)
+        for method in ("greedy", "greedy-added", "greedy-2opt"):  # deterministic: one run
             result = solve(instance, method, time_limit=args.time, seed=seed)
-            scores[method] = (check_result(instance, result).score, result.runtime_s)
-        found = pyvrp_solve(instance, args.time, seed)
-        if found is not None:
-            scores["pyvrp"] = found
+            scores.append((method, 0, check_result(instance, result).score, result.runtime_s))
+        times = [(args.time, "")]
         if args.long_time:
-            tag = f"@{args.long_time:g}s"
-            result = solve(instance, "heuristic", time_limit=args.long_time, seed=seed)
-            scores["heuristic" + tag] = (check_result(instance, result).score, result.runtime_s)
-            found = pyvrp_solve(instance, args.long_time, seed)
-            if found is not None:
-                scores["pyvrp" + tag] = found
+            times.append((args.long_time, f"@{args.long_time:g}s"))
+        for run in range(args.runs):
+            run_seed = seed * args.runs + run  # distinct per instance and run
+            for limit, tag in times:
+                result = solve(instance, "heuristic", time_limit=limit, seed=run_seed)
+                score = check_result(instance, result).score
+                scores.append(("heuristic" + tag, run, score, result.runtime_s))
+                found = pyvrp_solve(instance, limit, run_seed)
+                if found is not None:
+                    scores.append(("pyvrp" + tag, run, *found))
         proven = best["status"] == "optimal"
-        for method, (score, _) in scores.items():
+        for method, _, score, _ in scores:
             if proven and score > float(best["score"]) + 1e-6:
                 raise AssertionError(f"{method} beats the proven optimum on {instance.name}")
-        reference = max([float(best["score"])] + [score for score, _ in scores.values()])
-        for method, (score, seconds) in scores.items():
+        reference = max([float(best["score"])] + [score for _, _, score, _ in scores])
+        for method, run, score, seconds in scores:
             gap = 0.0 if reference <= 0 else max(0.0, (reference - score) / reference)
             rows.append(
                 {
@@ -165,6 +169,7 @@ def run_paper(args) -> None:
                     "seed": seed,
                     "budget": budget,
                     "method": method,
+                    "run": run,
                     "score": round(score, 6),
                     "reference": round(reference, 6),
                     "proven": proven,
@@ -181,7 +186,8 @@ def print_summary(rows: list[dict], args) -> None:
     methods = list(dict.fromkeys(row["method"] for row in rows))
     print(
         f"\nGap to the optimum, paper instances, seeds 0..{args.seeds - 1}, budgets "
-        f"{args.budgets}, time {args.time:g} s for heuristic/pyvrp (proven optima only)"
+        f"{args.budgets}, time {args.time:g} s for heuristic/pyvrp, {args.runs} run(s) each "
+        "(proven optima only; count = runs)"
     )
     print(f"{'n':>4} {'method':<15} {'mean gap %':>10} {'worst %':>8} {'mean s':>8} {'count':>6}")
     for n in args.sizes:
@@ -260,6 +266,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--budgets", type=float, nargs="+", default=[2, 4, 6, 8, 10, 12, 14, 16])
     parser.add_argument("--time", type=float, default=None, help="seconds per heuristic run")
+    parser.add_argument(
+        "--runs", type=int, default=1, help="runs (seeds) of heuristic and PyVRP per instance"
+    )
     parser.add_argument("--exact-time", type=float, default=120.0)
     parser.add_argument(
         "--long-time", type=float, default=None, help="also run heuristic and PyVRP this long"
