@@ -24,11 +24,17 @@ from cachetraj.solvers.exact import ENGINES, solve_exact
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.translate import translate
 
-#: the default engine, and SCIP searching on its own (no shortcut, no start; 2-cycle rows;
-#: max-flow separation at every depth)
+#: the default engine, and SCIP searching on its own (no shortcut, no start, no restart;
+#: 2-cycle rows; max-flow separation at every depth)
 CONFIGS = {
     "default": {},
-    "search": {"trivial": False, "incumbent": False, "strengthen": True, "flow_depth": None},
+    "search": {
+        "trivial": False,
+        "incumbent": False,
+        "strengthen": True,
+        "flow_depth": None,
+        "restart": False,
+    },
     "integer-cuts-only": {"trivial": False, "incumbent": False, "fractional": False},
 }
 
