@@ -60,13 +60,9 @@ def test_moves_report_their_exact_effect(instance):
     rng.shuffle(inner)
     t = np.array([instance.start, *inner[: len(inner) // 2 + 1], instance.end])
     base = tour_ops.length(data, t)
-    delta, i, j = tour_ops.best_two_opt(data, t)
-    if delta < 0:
-        moved = tour_ops.apply_two_opt(t, i, j)
-        assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
-    delta, move = tour_ops.best_or_opt(data, t)
-    if delta < 0:
-        moved = tour_ops.apply_or_opt(t, move)
+    for delta, _, _, move in tour_ops.improving_moves(data, t):
+        two_opt = len(move) == 2
+        moved = tour_ops.apply_two_opt(t, *move) if two_opt else tour_ops.apply_or_opt(t, move)
         assert sorted(moved) == sorted(t)
         assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
     open_ = np.ones(instance.n, dtype=bool)

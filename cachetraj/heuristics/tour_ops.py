@@ -1,9 +1,9 @@
 """Tour neighbourhoods on a dense travel-time matrix, each evaluated in one numpy pass.
 
 A tour is an int array ``t`` of instance indices from start to end (``t[0] = t[-1]`` for a
-closed tour); hop ``h`` is ``(t[h], t[h + 1])``. Every function returns the best move of its
-neighbourhood, so a move costs a few vector operations on ``hops x hops`` or
-``candidates x hops`` arrays instead of a Python loop over pairs. The matrix need not be
+closed tour); hop ``h`` is ``(t[h], t[h + 1])``. Each neighbourhood is priced whole in a
+few vector operations on ``hops x hops`` or ``candidates x hops`` arrays instead of a Python
+loop over pairs. The matrix need not be
 symmetric: reversing a segment is priced with prefix sums of both directions.
 """
 
@@ -53,20 +53,6 @@ def _two_opt_deltas(data: TourData, t: np.ndarray, sub: np.ndarray) -> np.ndarra
     return delta
 
 
-def best_two_opt(data: TourData, t: np.ndarray, sub: np.ndarray | None = None):
-    """Best reversal of ``t[i + 1 : j + 1]``: ``(delta, i, j)``, ``delta >= 0`` if none helps.
-
-    ``sub`` is ``times[t][:, t]`` if the caller has it already.
-    """
-    hops = len(t) - 1
-    if hops < 3:
-        return 0.0, 0, 0
-    sub = data.times[t][:, t] if sub is None else sub
-    delta = _two_opt_deltas(data, t, sub)
-    i, j = divmod(int(delta.argmin()), hops)
-    return float(delta[i, j]), i, j
-
-
 def apply_two_opt(t: np.ndarray, i: int, j: int) -> np.ndarray:
     """The tour with ``t[i + 1 : j + 1]`` reversed."""
     out = t.copy()
@@ -102,26 +88,8 @@ def _or_opt_deltas(data: TourData, t: np.ndarray, sub: np.ndarray, max_segment: 
             yield delta, size, True
 
 
-def best_or_opt(
-    data: TourData, t: np.ndarray, max_segment: int = 3, sub: np.ndarray | None = None
-) -> tuple[float, tuple]:
-    """Best move of a segment of 1..``max_segment`` locations to another hop, maybe reversed.
-
-    Returns ``(delta, (i, size, j, reverse))``: the segment ``t[i : i + size]`` goes between
-    ``t[j]`` and ``t[j + 1]``; ``delta >= 0`` if no move shortens the tour.
-    """
-    hops = len(t) - 1
-    sub = data.times[t][:, t] if sub is None else sub
-    best = (0.0, (0, 0, 0, False))
-    for delta, size, reverse in _or_opt_deltas(data, t, sub, max_segment):
-        k, j = divmod(int(delta.argmin()), hops)
-        if delta[k, j] < best[0]:
-            best = (float(delta[k, j]), (k + 1, size, j, reverse))
-    return best
-
-
 def apply_or_opt(t: np.ndarray, move: tuple) -> np.ndarray:
-    """The tour after an :func:`best_or_opt` move."""
+    """The tour after an Or-opt move ``(i, size, j, reverse)`` of :func:`improving_moves`."""
     i, size, j, reverse = move
     segment = t[i : i + size]
     if reverse:
