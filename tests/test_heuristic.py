@@ -49,54 +49,69 @@ def test_all_fit_stops_at_once(all_fit):
     assert result.stats["iterations"] == 0  # nothing left to insert: no search needed
 
 
+def _length(times, t):
+    return float(sum(times[a, b] for a, b in zip(t[:-1], t[1:], strict=False)))
+
+
+def _shuffled_tour(instance, share=1.0):
+    rng = np.random.default_rng(len(instance.ids))
+    inner = [int(k) for k in instance.customers]
+    rng.shuffle(inner)
+    return np.array([instance.start, *inner[: int(len(inner) * share) + 1], instance.end])
+
+
+def _reversed(t, i, j):
+    return np.concatenate((t[: i + 1], t[i + 1 : j + 1][::-1], t[j + 1 :]))
+
+
+def _relocated(t, p, q):
+    # the location at position p moved into hop q of the tour
+    node, rest = t[p], np.delete(t, p)
+    at = q + 1 if q < p else q
+    return np.insert(rest, at, node)
+
+
 @settings(max_examples=200, deadline=None)
 @given(tiny_instances(max_n=9))
-def test_moves_report_their_exact_effect(instance):
-    # Every neighbourhood's claimed length change is what the moved tour measures.
-    rng = np.random.default_rng(len(instance.ids))
-    times = instance.times
-    data = TourData.of(times, instance.scores, np.inf)
-    inner = [int(k) for k in instance.customers]
-    rng.shuffle(inner)
-    t = np.array([instance.start, *inner[: len(inner) // 2 + 1], instance.end])
-    base = tour_ops.length(data, t)
-    for delta, _, _, move in tour_ops.improving_moves(data, t):
-        two_opt = len(move) == 2
-        moved = tour_ops.apply_two_opt(t, *move) if two_opt else tour_ops.apply_or_opt(t, move)
-        assert sorted(moved) == sorted(t)
-        assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
+def test_shortening_reaches_a_two_opt_and_or_opt_optimum(instance):
+    # judged by brute force over every reversal and every single relocation, on the tour
+    # the compiled sweeps return, with lengths recomputed here
+    data = TourData.of(instance.times, instance.scores, np.inf)
+    t = _shuffled_tour(instance)
+    buf = tour_ops.buffer(t, instance.n)
+    tour_ops.shorten(data.times, buf, len(t), data.symmetric, np.empty_like(buf))
+    short = buf[: len(t)]
+    assert sorted(short) == sorted(t) and short[0] == t[0] and short[-1] == t[-1]
+    base = _length(data.times, short)
+    assert base <= _length(data.times, t) + 1e-9
+    assert tour_ops.length(data.times, buf, len(t)) == pytest.approx(base)
+    hops = len(t) - 1
+    for i in range(hops):
+        for j in range(i + 2, hops):
+            assert _length(data.times, _reversed(short, i, j)) >= base - 1e-7
+    for p in range(1, hops):
+        for q in range(hops):
+            if q not in (p - 1, p):
+                assert _length(data.times, _relocated(short, p, q)) >= base - 1e-7
+
+
+@settings(max_examples=200, deadline=None)
+@given(tiny_instances(max_n=9))
+def test_swap_reports_its_exact_effect(instance):
+    data = TourData.of(instance.times, instance.scores, np.inf)
+    t = _shuffled_tour(instance, share=0.5)
+    buf = tour_ops.buffer(t, instance.n)
     open_ = np.ones(instance.n, dtype=bool)
     open_[t] = False
-    swap = tour_ops.best_swap(data, t, open_)
-    if swap is not None:
-        (gain, change), move = swap
-        moved = tour_ops.apply_swap(t, move)
-        assert tour_ops.length(data, moved) - base == pytest.approx(change, abs=1e-9)
+    found, position, node, hop, gain, change = tour_ops.best_swap(
+        data.times, data.scores, buf, len(t), open_, np.inf
+    )
+    if found:
+        tour_ops.apply_swap(buf, len(t), position, node, hop)
+        moved = buf[: len(t)]
+        assert _length(data.times, moved) - _length(data.times, t) == pytest.approx(change)
         assert instance.scores[moved].sum() - instance.scores[t].sum() == pytest.approx(gain)
-    shorter = tour_ops.shorten(data, t)
-    assert sorted(shorter) == sorted(t) and shorter[0] == t[0] and shorter[-1] == t[-1]
-    assert tour_ops.length(data, shorter) <= base + 1e-9
-
-
-@settings(max_examples=150, deadline=None)
-@given(tiny_instances(max_n=10))
-def test_listed_moves_touch_only_their_hops(instance):
-    # shorten applies several listed moves per pass: each must change the tour by its delta
-    # and leave every hop outside its range as it was, so non-overlapping moves add up
-    rng = np.random.default_rng(len(instance.ids))
-    data = TourData.of(instance.times, instance.scores, np.inf)
-    inner = [int(k) for k in instance.customers]
-    rng.shuffle(inner)
-    t = np.array([instance.start, *inner, instance.end])
-    base = tour_ops.length(data, t)
-    for delta, low, high, move in tour_ops.improving_moves(data, t):
-        assert delta < 0
-        moved = (
-            tour_ops.apply_two_opt(t, *move) if len(move) == 2 else tour_ops.apply_or_opt(t, move)
-        )
-        assert tour_ops.length(data, moved) - base == pytest.approx(delta, abs=1e-9)
-        outside = [h for h in range(len(t) - 1) if h < low or h > high]
-        assert [(t[h], t[h + 1]) for h in outside] == [(moved[h], moved[h + 1]) for h in outside]
+        assert gain > 1e-9 or change < -1e-9
 
 
 def _insert_naively(data, t, open_):
@@ -105,10 +120,12 @@ def _insert_naively(data, t, open_):
         candidates = np.flatnonzero(open_)
         if len(candidates) == 0:
             return t
-        cost = tour_ops.insertion_costs(data, t, candidates)
+        head, tail = t[:-1], t[1:]
+        cost = data.times[head][:, candidates].T + data.times[candidates][:, tail]
+        cost = cost - data.times[head, tail][None, :]
         hop = cost.argmin(axis=1)
         cheapest = cost[np.arange(len(candidates)), hop]
-        fits = cheapest <= data.budget - tour_ops.length(data, t) + 1e-6
+        fits = cheapest <= data.budget - _length(data.times, t) + 1e-6
         if not fits.any():
             return t
         ratio = data.scores[candidates] / np.maximum(cheapest, tour_ops.EPS)
@@ -119,15 +136,24 @@ def _insert_naively(data, t, open_):
         open_[candidates[c]] = False
 
 
+def _open(data, t):
+    return open_mask(data.scores, tour_ops.buffer(t, len(data.scores)), len(t))
+
+
 @settings(max_examples=150, deadline=None)
 @given(tiny_instances(max_n=10))
 def test_incremental_insertion_matches_recomputed_costs(instance):
     data = TourData.of(instance.times, instance.scores, instance.budget)
     t = np.array([instance.start, instance.end])
-    if tour_ops.length(data, t) > instance.budget + 1e-6:
+    if _length(data.times, t) > instance.budget + 1e-6:
         return
-    fast, _ = tour_ops.insert_greedily(data, t, open_mask(data, t))
-    assert fast.tolist() == _insert_naively(data, t, open_mask(data, t)).tolist()
+    buf = tour_ops.buffer(t, instance.n)
+    slack = instance.budget + 1e-6 - _length(data.times, t)
+    state = np.ones(1, dtype=np.uint64)
+    m, _ = tour_ops.insert_greedily(
+        data.times, data.scores, buf, 2, _open(data, t), slack, 0.0, state
+    )
+    assert buf[:m].tolist() == _insert_naively(data, t, _open(data, t)).tolist()
 
 
 @settings(max_examples=150, deadline=None)
@@ -136,18 +162,22 @@ def test_cutting_back_fits_the_budget(instance):
     # the loosened-budget perturbation cuts an over-long tour back with drop_until_fits
     data = TourData.of(instance.times, instance.scores, instance.budget)
     t = np.array([instance.start, *instance.customers, instance.end])
-    if tour_ops.length(data, t[[0, -1]]) > instance.budget + 1e-6:
+    if _length(data.times, t[[0, -1]]) > instance.budget + 1e-6:
         return
-    cut = tour_ops.drop_until_fits(data, t)
+    buf = tour_ops.buffer(t, instance.n)
+    m = tour_ops.drop_until_fits(data.times, data.scores, buf, len(t), instance.budget + 1e-6)
+    cut = buf[:m]
     check(instance, instance.ids_of(cut))
     assert set(cut.tolist()) <= set(t.tolist()) and cut[0] == t[0] and cut[-1] == t[-1]
 
 
 def test_improve_never_loses(tiny_closed):
     data = TourData.of(tiny_closed.times, tiny_closed.scores, tiny_closed.budget)
-    start = np.array([0, 1, 0])
-    better = improve(data, start)
-    checked = check(tiny_closed, tiny_closed.ids_of(better))
+    buf = tour_ops.buffer(np.array([0, 1, 0]), tiny_closed.n)
+    state = np.ones(1, dtype=np.uint64)
+    limit = tiny_closed.budget + 1e-6
+    m = improve(data.times, data.scores, limit, data.symmetric, buf, 3, np.inf, buf.copy(), state)
+    checked = check(tiny_closed, tiny_closed.ids_of(buf[:m]))
     assert checked.score >= tiny_closed.scores[[0, 1]].sum()
 
 

@@ -8,18 +8,17 @@ it back) and descends to a local optimum of
 A tour replaces the current one if its score is within :data:`ACCEPT` of the best
 (record-to-record travel); after a run of iterations without a new best the search
 restarts, alternately from the best tour and from a noisy construction. Perturbations grow
-with the number of iterations since the last new best, up to the whole tour. Every move is
-priced in one numpy pass over the tour's submatrix (:mod:`.tour_ops`).
+with the number of iterations since the last new best, up to the whole tour. The search is
+compiled (:mod:`.jit`): an iteration at 80 locations costs tens of microseconds.
 
-Determinism: every random choice comes from ``numpy.random.default_rng(seed)``, so the same
-seed and the same number of iterations give the same tour. A wall-clock limit makes the
+Determinism: every random choice comes from a generator seeded by ``seed``, so the same seed
+and the same number of iterations give the same tour. A wall-clock limit makes the
 number of iterations depend on the machine; pass ``max_iterations`` (tests do) for a result
 that depends on the seed alone.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Hashable, Sequence
 
@@ -29,9 +28,10 @@ from cachetraj.check import check
 from cachetraj.errors import InputError, TourError
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.greedy import greedy_tour
+from cachetraj.heuristics.jit import integer, jit, new_state, now, uniform
 from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
-from cachetraj.instance import Instance
+from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.result import Result
 
 #: Time limit when none is given (and no iteration budget either).
@@ -127,96 +127,142 @@ def search(
     deadline: float,
     max_iterations: int | None,
 ) -> tuple[np.ndarray, int, int]:
-    """Iterated local search from tour ``t``: ``(best tour, iterations run, best iteration)``."""
-    ceiling = float(data.scores[data.scores > 0].sum())
-    current = improve(data, t, deadline)
-    current_key = _key(data, current)
-    best, best_key, found = current, current_key, 0
-    stale = 0
-    iteration = 0
-    while max_iterations is None or iteration < max_iterations:
-        if time.perf_counter() >= deadline or not open_mask(data, best).any():
+    """Iterated local search from tour ``t``: ``(best tour, iterations run, best iteration)``.
+
+    The search itself is compiled; ``rng`` only seeds it.
+    """
+    n = len(data.scores)
+    best = tour_ops.buffer(t, n)
+    m, iterations, found = _search(
+        data.times,
+        data.scores,
+        data.budget + BUDGET_TOL,
+        data.symmetric,
+        best,
+        len(t),
+        new_state(int(rng.integers(2**63 - 1))),
+        float(deadline),
+        -1 if max_iterations is None else int(max_iterations),
+    )
+    return best[:m].copy(), int(iterations), int(found)
+
+
+@jit
+def _search(times, scores, limit, symmetric, t, m, state, deadline, max_iterations):
+    # the best tour is left in t[:m]; returns (m, iterations, best iteration)
+    scratch = np.empty_like(t)
+    ceiling = 0.0
+    for s in scores:
+        if s > 0:
+            ceiling += s
+    start = t[:m].copy()
+    current = t.copy()
+    cm = improve(times, scores, limit, symmetric, current, m, deadline, scratch, state)
+    current_score = tour_ops.score(scores, current, cm)
+    t[:] = current
+    m, best_score = cm, current_score
+    best_length = tour_ops.length(times, t, m)
+    candidate = np.empty_like(t)
+    found, stale, iteration = 0, 0, 0
+    while max_iterations < 0 or iteration < max_iterations:
+        if now() >= deadline or not open_mask(scores, t, m).any():
             break  # out of time, or every location with a score is on the tour
         iteration += 1
-        candidate = _perturb_and_repair(data, current, rng, stale, deadline)
-        key = _key(data, candidate)
-        if key[0] >= ACCEPT * best_key[0] - tour_ops.EPS:
-            current, current_key = candidate, key
-        if _better(key, best_key):
-            best, best_key, found, stale = candidate, key, iteration, 0
-            if best_key[0] >= ceiling - tour_ops.EPS:
+        candidate[:] = current
+        km = _perturb_and_repair(
+            times, scores, limit, symmetric, candidate, cm, stale, deadline, scratch, state
+        )
+        key_score = tour_ops.score(scores, candidate, km)
+        if key_score >= ACCEPT * best_score - tour_ops.EPS:
+            current[:] = candidate
+            cm, current_score = km, key_score
+        key_length = tour_ops.length(times, candidate, km)
+        if _better(key_score, key_length, best_score, best_length):
+            t[:] = candidate
+            m, best_score, best_length = km, key_score, key_length
+            found, stale = iteration, 0
+            if best_score >= ceiling - tour_ops.EPS:
                 break
         else:
             stale += 1
             if stale % RESTART_AFTER == 0:
                 # alternately back to the best tour and afresh from a noisy construction
                 if (stale // RESTART_AFTER) % 2:
-                    current = _fresh_start(data, t, rng, deadline)
-                    current_key = _key(data, current)
+                    cm = _fresh_start(
+                        times, scores, limit, symmetric, start, current, deadline, scratch, state
+                    )
                 else:
-                    current, current_key = best, best_key
-    return best, iteration, found
+                    current[:] = t
+                    cm = m
+                current_score = tour_ops.score(scores, current, cm)
+    return m, iteration, found
 
 
-def _perturb_and_repair(
-    data: TourData, t: np.ndarray, rng: np.random.Generator, stale: int, deadline: float
-) -> np.ndarray:
-    interior = len(t) - 2
-    if rng.random() < LOOSEN:
-        return _loosen_and_repair(data, t, rng, deadline)
+@jit
+def _perturb_and_repair(times, scores, limit, symmetric, t, m, stale, deadline, scratch, state):
+    if uniform(state) < LOOSEN:
+        return _loosen_and_repair(times, scores, limit, symmetric, t, m, deadline, scratch, state)
+    interior = m - 2
+    out = np.zeros(len(scores), np.bool_)
     if interior > 0:
         most = max(1, min(interior, 1 + interior * min(stale, GROW_OVER) // GROW_OVER))
-        size = int(rng.integers(1, most + 1))
-        if rng.random() < 0.5:
-            first = int(rng.integers(1, interior - size + 2))
-            removed = np.arange(first, first + size)
+        size = integer(state, 1, most + 1)
+        if uniform(state) < 0.5:
+            first = integer(state, 1, interior - size + 2)
+            for p in range(first, first + size):
+                out[t[p]] = True
         else:
-            removed = 1 + rng.choice(interior, size=size, replace=False)
-        keep = np.ones(len(t), dtype=bool)
-        keep[removed] = False
-        kept, out = t[keep], t[removed]
-    else:
-        kept, out = t, np.array([], dtype=int)
-    open_ = open_mask(data, kept)
-    open_[out] = False
-    repaired, _ = tour_ops.insert_greedily(data, kept, open_, noise=NOISE, rng=rng)
-    return improve(data, repaired, deadline)
+            positions = np.arange(1, interior + 1)
+            for k in range(size):  # a partial shuffle: size distinct positions
+                r = integer(state, k, interior)
+                positions[k], positions[r] = positions[r], positions[k]
+                out[t[positions[k]]] = True
+        kept = 1
+        for p in range(1, m):
+            if not out[t[p]]:
+                t[kept] = t[p]
+                kept += 1
+        m = kept
+    open_ = open_mask(scores, t, m) & ~out
+    slack = limit - tour_ops.length(times, t, m)
+    m, _ = tour_ops.insert_greedily(times, scores, t, m, open_, slack, NOISE, state)
+    return improve(times, scores, limit, symmetric, t, m, deadline, scratch, state)
 
 
-def _loosen_and_repair(
-    data: TourData, t: np.ndarray, rng: np.random.Generator, deadline: float
-) -> np.ndarray:
+@jit
+def _loosen_and_repair(times, scores, limit, symmetric, t, m, deadline, scratch, state):
     # Strategic oscillation: the local optimum of a budget up to LOOSEN_MAX larger may take
     # in a far region worth more than the cheap locations near the route; cutting it back
     # to the budget by lowest score per saved time keeps that region if it pays. Removal
     # moves alone cannot get there: every step that drops cheap locations loses score.
-    looser = data.budget * (1 + rng.uniform(0, LOOSEN_MAX))
-    wide = improve(dataclasses.replace(data, budget=looser), t, deadline)
-    return improve(data, tour_ops.drop_until_fits(data, wide), deadline)
+    looser = limit * (1 + uniform(state) * LOOSEN_MAX)
+    m = improve(times, scores, looser, symmetric, t, m, deadline, scratch, state)
+    m = tour_ops.drop_until_fits(times, scores, t, m, limit)
+    return improve(times, scores, limit, symmetric, t, m, deadline, scratch, state)
 
 
-def _fresh_start(
-    data: TourData, t: np.ndarray, rng: np.random.Generator, deadline: float
-) -> np.ndarray:
+@jit
+def _fresh_start(times, scores, limit, symmetric, start, t, deadline, scratch, state):
     # the tour emptied (but for the start-to-end path it began with), refilled with noise
-    empty = np.array([t[0], t[-1]]) if data.times[t[0], t[-1]] <= data.budget else t
-    repaired, _ = tour_ops.insert_greedily(
-        data, empty, open_mask(data, empty), noise=FRESH_NOISE, rng=rng
-    )
-    return improve(data, repaired, deadline)
+    first, last = start[0], start[len(start) - 1]
+    if times[first, last] <= limit:
+        t[0], t[1] = first, last
+        m = 2
+    else:
+        m = len(start)
+        t[:m] = start
+    open_ = open_mask(scores, t, m)
+    slack = limit - tour_ops.length(times, t, m)
+    m, _ = tour_ops.insert_greedily(times, scores, t, m, open_, slack, FRESH_NOISE, state)
+    return improve(times, scores, limit, symmetric, t, m, deadline, scratch, state)
 
 
-def _key(data: TourData, t: np.ndarray) -> tuple[float, float]:
-    # a tour repeats no location but the start of a closed one
-    distinct = t[:-1] if t[0] == t[-1] else t
-    return float(data.scores[distinct].sum()), tour_ops.length(data, t)
-
-
-def _better(a: tuple[float, float], b: tuple[float, float]) -> bool:
+@jit
+def _better(score, length, best_score, best_length):
     # a higher score, or the same score on a shorter tour (round-off is no improvement)
-    if abs(a[0] - b[0]) > tour_ops.EPS:
-        return a[0] > b[0]
-    return a[1] < b[1] - tour_ops.EPS
+    if abs(score - best_score) > tour_ops.EPS:
+        return score > best_score
+    return length < best_length - tour_ops.EPS
 
 
 def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.ndarray | None:

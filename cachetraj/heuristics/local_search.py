@@ -1,4 +1,8 @@
-"""Local search to a local optimum, and the paper's greedy followed by it (``greedy-2opt``)."""
+"""Local search to a local optimum (compiled), and the paper's greedy followed by it.
+
+``limit`` below is the budget plus the checker's tolerance: every tour the search returns
+passes :func:`cachetraj.check`.
+"""
 
 from __future__ import annotations
 
@@ -8,47 +12,50 @@ import numpy as np
 
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.greedy import greedy_tour
+from cachetraj.heuristics.jit import jit, now
 from cachetraj.heuristics.tour_ops import TourData
-from cachetraj.instance import Instance
+from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.result import Result
 
 
-def open_mask(data: TourData, t: np.ndarray) -> np.ndarray:
-    """Locations worth inserting: positive score and not on the tour."""
-    mask = data.scores > 0
-    mask[t] = False
+@jit
+def open_mask(scores, t, m):
+    """Locations worth inserting: positive score and not on the tour ``t[:m]``."""
+    mask = scores > 0
+    for p in range(m):
+        mask[t[p]] = False
     return mask
 
 
-def fill_and_shorten(
-    data: TourData, t: np.ndarray, open_: np.ndarray, deadline: float = np.inf
-) -> np.ndarray:
+@jit
+def fill_and_shorten(times, scores, limit, symmetric, t, m, open_, deadline, scratch, state):
     """Alternate shortening (2-opt, Or-opt) and ratio insertion until nothing more fits."""
     while True:
-        t = tour_ops.shorten(data, t, deadline=deadline)
-        t, changed = tour_ops.insert_greedily(data, t, open_)
-        if not changed or time.perf_counter() >= deadline:
-            return t
+        tour_ops.shorten(times, t, m, symmetric, scratch)
+        slack = limit - tour_ops.length(times, t, m)
+        m, changed = tour_ops.insert_greedily(times, scores, t, m, open_, slack, 0.0, state)
+        if not changed or now() >= deadline:
+            return m
 
 
-def improve(data: TourData, t: np.ndarray, deadline: float = np.inf) -> np.ndarray:
+@jit
+def improve(times, scores, limit, symmetric, t, m, deadline, scratch, state):
     """Local optimum for insertion, 2-opt, Or-opt and visited/unvisited exchanges.
 
     Each accepted move raises the score or keeps it and shortens the tour, so this ends;
-    past ``deadline`` it returns the tour reached so far (still feasible).
+    past ``deadline`` it returns the tour reached so far (still within ``limit``).
     """
-    open_ = open_mask(data, t)
+    open_ = open_mask(scores, t, m)
     while True:
-        t = fill_and_shorten(data, t, open_, deadline)
-        if time.perf_counter() >= deadline:
-            return t
-        swap = tour_ops.best_swap(data, t, open_)
-        if swap is None:
-            return t
-        _, (position, node, hop) = swap
-        open_[t[position]] = data.scores[t[position]] > 0
+        m = fill_and_shorten(times, scores, limit, symmetric, t, m, open_, deadline, scratch, state)
+        if now() >= deadline:
+            return m
+        found, position, node, hop, _, _ = tour_ops.best_swap(times, scores, t, m, open_, limit)
+        if not found:
+            return m
+        open_[t[position]] = scores[t[position]] > 0
         open_[node] = False
-        t = tour_ops.apply_swap(t, (position, node, hop))
+        tour_ops.apply_swap(t, m, position, node, hop)
 
 
 def greedy_2opt(instance: Instance, *, time_limit: float | None = None, seed: int = 0, **_):
@@ -63,13 +70,24 @@ def greedy_2opt(instance: Instance, *, time_limit: float | None = None, seed: in
     if tour is None:
         return Result.infeasible("greedy-2opt", runtime_s=time.perf_counter() - began)
     data = TourData.of(instance.times, instance.scores, instance.budget)
-    t = np.array(tour)
-    t = fill_and_shorten(data, t, open_mask(data, t))
+    t = tour_ops.buffer(np.array(tour), instance.n)
+    m = fill_and_shorten(
+        data.times,
+        data.scores,
+        data.budget + BUDGET_TOL,
+        data.symmetric,
+        t,
+        len(tour),
+        open_mask(data.scores, t, len(tour)),
+        np.inf,
+        np.empty_like(t),
+        np.ones(1, dtype=np.uint64),  # no noise: the generator is never drawn from
+    )
     return Result.from_indices(
         instance,
-        t,
+        t[:m],
         method="greedy-2opt",
         status="feasible",
         runtime_s=time.perf_counter() - began,
-        stats={"greedy_inserted": len(tour) - 2, "inserted": len(t) - 2},
+        stats={"greedy_inserted": len(tour) - 2, "inserted": m - 2},
     )
