@@ -131,7 +131,16 @@ def optimum(instance: Instance, key, cache: dict, path: Path, time_limit: float)
     return row
 
 
+def warm_up() -> None:
+    """Compile the search (numba) before any clock starts: a first run compiles once."""
+    instance = paper_instance(12, 2, seed=0)
+    for method in ("greedy-2opt", "heuristic"):
+        solve(instance, method, max_iterations=2)
+    solve(instance, "heuristic", max_iterations=2, large=True)
+
+
 def run_paper(args) -> None:
+    warm_up()
     cache_path = args.results / "optima_paper.csv"
     cache = load_optima(cache_path)
     rows = []
@@ -207,6 +216,7 @@ def print_summary(rows: list[dict], args) -> None:
 
 
 def run_large(args) -> None:
+    warm_up()
     rows = []
     for n in args.large_sizes:
         for budget in args.large_budgets:

@@ -79,7 +79,7 @@ def test_shortening_reaches_a_two_opt_and_or_opt_optimum(instance):
     data = TourData.of(instance.times, instance.scores, np.inf)
     t = _shuffled_tour(instance)
     buf = tour_ops.buffer(t, instance.n)
-    tour_ops.shorten(data.times, buf, len(t), data.symmetric, np.empty_like(buf))
+    tour_ops.shorten(data.times, data.near, buf, len(t), data.symmetric, np.empty_like(buf))
     short = buf[: len(t)]
     assert sorted(short) == sorted(t) and short[0] == t[0] and short[-1] == t[-1]
     base = _length(data.times, short)
@@ -176,7 +176,7 @@ def test_improve_never_loses(tiny_closed):
     buf = tour_ops.buffer(np.array([0, 1, 0]), tiny_closed.n)
     state = np.ones(1, dtype=np.uint64)
     limit = tiny_closed.budget + 1e-6
-    m = improve(data.times, data.scores, limit, data.symmetric, buf, 3, np.inf, buf.copy(), state)
+    m = improve(data.problem(), limit, buf, 3, np.inf, buf.copy(), state)
     checked = check(tiny_closed, tiny_closed.ids_of(buf[:m]))
     assert checked.score >= tiny_closed.scores[[0, 1]].sum()
 

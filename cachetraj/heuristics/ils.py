@@ -134,10 +134,8 @@ def search(
     n = len(data.scores)
     best = tour_ops.buffer(t, n)
     m, iterations, found = _search(
-        data.times,
-        data.scores,
+        data.problem(),
         data.budget + BUDGET_TOL,
-        data.symmetric,
         best,
         len(t),
         new_state(int(rng.integers(2**63 - 1))),
@@ -148,8 +146,9 @@ def search(
 
 
 @jit
-def _search(times, scores, limit, symmetric, t, m, state, deadline, max_iterations):
+def _search(problem, limit, t, m, state, deadline, max_iterations):
     # the best tour is left in t[:m]; returns (m, iterations, best iteration)
+    times, _, scores, _ = problem
     scratch = np.empty_like(t)
     ceiling = 0.0
     for s in scores:
@@ -157,7 +156,7 @@ def _search(times, scores, limit, symmetric, t, m, state, deadline, max_iteratio
             ceiling += s
     start = t[:m].copy()
     current = t.copy()
-    cm = improve(times, scores, limit, symmetric, current, m, deadline, scratch, state)
+    cm = improve(problem, limit, current, m, deadline, scratch, state)
     current_score = tour_ops.score(scores, current, cm)
     t[:] = current
     m, best_score = cm, current_score
@@ -169,9 +168,7 @@ def _search(times, scores, limit, symmetric, t, m, state, deadline, max_iteratio
             break  # out of time, or every location with a score is on the tour
         iteration += 1
         candidate[:] = current
-        km = _perturb_and_repair(
-            times, scores, limit, symmetric, candidate, cm, stale, deadline, scratch, state
-        )
+        km = _perturb_and_repair(problem, limit, candidate, cm, stale, deadline, scratch, state)
         key_score = tour_ops.score(scores, candidate, km)
         if key_score >= ACCEPT * best_score - tour_ops.EPS:
             current[:] = candidate
@@ -188,9 +185,7 @@ def _search(times, scores, limit, symmetric, t, m, state, deadline, max_iteratio
             if stale % RESTART_AFTER == 0:
                 # alternately back to the best tour and afresh from a noisy construction
                 if (stale // RESTART_AFTER) % 2:
-                    cm = _fresh_start(
-                        times, scores, limit, symmetric, start, current, deadline, scratch, state
-                    )
+                    cm = _fresh_start(problem, limit, start, current, deadline, scratch, state)
                 else:
                     current[:] = t
                     cm = m
@@ -199,9 +194,10 @@ def _search(times, scores, limit, symmetric, t, m, state, deadline, max_iteratio
 
 
 @jit
-def _perturb_and_repair(times, scores, limit, symmetric, t, m, stale, deadline, scratch, state):
+def _perturb_and_repair(problem, limit, t, m, stale, deadline, scratch, state):
+    times, _, scores, _ = problem
     if uniform(state) < LOOSEN:
-        return _loosen_and_repair(times, scores, limit, symmetric, t, m, deadline, scratch, state)
+        return _loosen_and_repair(problem, limit, t, m, deadline, scratch, state)
     interior = m - 2
     out = np.zeros(len(scores), np.bool_)
     if interior > 0:
@@ -226,24 +222,26 @@ def _perturb_and_repair(times, scores, limit, symmetric, t, m, stale, deadline, 
     open_ = open_mask(scores, t, m) & ~out
     slack = limit - tour_ops.length(times, t, m)
     m, _ = tour_ops.insert_greedily(times, scores, t, m, open_, slack, NOISE, state)
-    return improve(times, scores, limit, symmetric, t, m, deadline, scratch, state)
+    return improve(problem, limit, t, m, deadline, scratch, state)
 
 
 @jit
-def _loosen_and_repair(times, scores, limit, symmetric, t, m, deadline, scratch, state):
+def _loosen_and_repair(problem, limit, t, m, deadline, scratch, state):
     # Strategic oscillation: the local optimum of a budget up to LOOSEN_MAX larger may take
     # in a far region worth more than the cheap locations near the route; cutting it back
     # to the budget by lowest score per saved time keeps that region if it pays. Removal
     # moves alone cannot get there: every step that drops cheap locations loses score.
+    times, _, scores, _ = problem
     looser = limit * (1 + uniform(state) * LOOSEN_MAX)
-    m = improve(times, scores, looser, symmetric, t, m, deadline, scratch, state)
+    m = improve(problem, looser, t, m, deadline, scratch, state)
     m = tour_ops.drop_until_fits(times, scores, t, m, limit)
-    return improve(times, scores, limit, symmetric, t, m, deadline, scratch, state)
+    return improve(problem, limit, t, m, deadline, scratch, state)
 
 
 @jit
-def _fresh_start(times, scores, limit, symmetric, start, t, deadline, scratch, state):
+def _fresh_start(problem, limit, start, t, deadline, scratch, state):
     # the tour emptied (but for the start-to-end path it began with), refilled with noise
+    times, _, scores, _ = problem
     first, last = start[0], start[len(start) - 1]
     if times[first, last] <= limit:
         t[0], t[1] = first, last
@@ -254,7 +252,7 @@ def _fresh_start(times, scores, limit, symmetric, start, t, deadline, scratch, s
     open_ = open_mask(scores, t, m)
     slack = limit - tour_ops.length(times, t, m)
     m, _ = tour_ops.insert_greedily(times, scores, t, m, open_, slack, FRESH_NOISE, state)
-    return improve(times, scores, limit, symmetric, t, m, deadline, scratch, state)
+    return improve(problem, limit, t, m, deadline, scratch, state)
 
 
 @jit

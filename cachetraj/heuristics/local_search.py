@@ -1,7 +1,8 @@
 """Local search to a local optimum (compiled), and the paper's greedy followed by it.
 
-``limit`` below is the budget plus the checker's tolerance: every tour the search returns
-passes :func:`cachetraj.check`.
+``problem`` below is the tuple :meth:`TourData.problem` of the compiled functions;
+``limit`` the budget plus the checker's tolerance, so every tour the search returns passes
+:func:`cachetraj.check`.
 """
 
 from __future__ import annotations
@@ -28,10 +29,11 @@ def open_mask(scores, t, m):
 
 
 @jit
-def fill_and_shorten(times, scores, limit, symmetric, t, m, open_, deadline, scratch, state):
+def fill_and_shorten(problem, limit, t, m, open_, deadline, scratch, state):
     """Alternate shortening (2-opt, Or-opt) and ratio insertion until nothing more fits."""
+    times, near, scores, symmetric = problem
     while True:
-        tour_ops.shorten(times, t, m, symmetric, scratch)
+        tour_ops.shorten(times, near, t, m, symmetric, scratch)
         slack = limit - tour_ops.length(times, t, m)
         m, changed = tour_ops.insert_greedily(times, scores, t, m, open_, slack, 0.0, state)
         if not changed or now() >= deadline:
@@ -39,15 +41,16 @@ def fill_and_shorten(times, scores, limit, symmetric, t, m, open_, deadline, scr
 
 
 @jit
-def improve(times, scores, limit, symmetric, t, m, deadline, scratch, state):
+def improve(problem, limit, t, m, deadline, scratch, state):
     """Local optimum for insertion, 2-opt, Or-opt and visited/unvisited exchanges.
 
     Each accepted move raises the score or keeps it and shortens the tour, so this ends;
     past ``deadline`` it returns the tour reached so far (still within ``limit``).
     """
+    times, _, scores, _ = problem
     open_ = open_mask(scores, t, m)
     while True:
-        m = fill_and_shorten(times, scores, limit, symmetric, t, m, open_, deadline, scratch, state)
+        m = fill_and_shorten(problem, limit, t, m, open_, deadline, scratch, state)
         if now() >= deadline:
             return m
         found, position, node, hop, _, _ = tour_ops.best_swap(times, scores, t, m, open_, limit)
@@ -72,10 +75,8 @@ def greedy_2opt(instance: Instance, *, time_limit: float | None = None, seed: in
     data = TourData.of(instance.times, instance.scores, instance.budget)
     t = tour_ops.buffer(np.array(tour), instance.n)
     m = fill_and_shorten(
-        data.times,
-        data.scores,
+        data.problem(),
         data.budget + BUDGET_TOL,
-        data.symmetric,
         t,
         len(tour),
         open_mask(data.scores, t, len(tour)),

@@ -26,6 +26,8 @@ class TourData:
     scores: np.ndarray
     budget: float
     symmetric: bool
+    #: ``near[i]``: the :data:`NEIGHBOURS` locations nearest to ``i``, nearest first.
+    near: np.ndarray
 
     @classmethod
     def of(cls, times: np.ndarray, scores: np.ndarray, budget: float) -> TourData:
@@ -33,7 +35,29 @@ class TourData:
         times = np.ascontiguousarray(times, dtype=np.float64)
         scores = np.ascontiguousarray(scores, dtype=np.float64)
         symmetric = bool(np.allclose(times, times.T, rtol=0, atol=1e-12))
-        return cls(times, scores, float(budget), symmetric)
+        return cls(times, scores, float(budget), symmetric, nearest(times))
+
+    def problem(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """``(times, near, scores, symmetric)``: what the compiled search is handed."""
+        return self.times, self.near, self.scores, self.symmetric
+
+
+#: Length of the neighbour lists that 2-opt and Or-opt try their moves along.
+NEIGHBOURS = 12
+
+
+def nearest(times: np.ndarray, k: int = NEIGHBOURS) -> np.ndarray:
+    """The ``k`` locations nearest to each one (both directions' times summed), nearest first."""
+    n = len(times)
+    k = min(k, n - 1)
+    both = times + times.T
+    np.fill_diagonal(both, np.inf)
+    if k < n - 1:
+        part = np.argpartition(both, k, axis=1)[:, :k]
+    else:
+        part = np.tile(np.arange(n), (n, 1))[~np.eye(n, dtype=bool)].reshape(n, n - 1)
+    order = np.argsort(np.take_along_axis(both, part, axis=1), axis=1, kind="stable")
+    return np.ascontiguousarray(np.take_along_axis(part, order, axis=1), dtype=np.int64)
 
 
 def buffer(t: np.ndarray, n: int) -> np.ndarray:
@@ -156,11 +180,95 @@ def or_opt_sweep(times, t, m, symmetric, max_segment, scratch):
 
 
 @jit
-def shorten(times, t, m, symmetric, scratch):
-    """2-opt and Or-opt (segments of 1 to 3) until neither shortens the tour."""
+def _positions(t, m, n):
+    # position of each tour location (the start of a closed tour at 0), -1 off the tour
+    pos = np.full(n, -1, np.int64)
+    for h in range(m - 1, -1, -1):
+        pos[t[h]] = h
+    return pos
+
+
+@jit
+def _succ_hop(pos, m, c):
+    # the hop leaving c, or -1 (the end of a path)
+    return pos[c] if pos[c] <= m - 2 else -1
+
+
+@jit
+def _pred_hop(pos, m, c, closed):
+    # the hop entering c (the last one for the start of a closed tour), or -1
+    if pos[c] >= 1:
+        return pos[c] - 1
+    return m - 2 if closed else -1
+
+
+@jit
+def two_opt_near(times, near, t, m):
+    """Improving 2-opt moves along the neighbour lists (symmetric matrix); any applied?
+
+    A move joining ``a`` to ``c`` and their successors (or predecessors) improves only if
+    one new hop is shorter than the hop it replaces at its end, so each location tries the
+    neighbours nearer than its own successor or predecessor; with lists of every location
+    this finds every improving move.
+    """
+    closed = t[0] == t[m - 1]
+    pos = _positions(t, m, len(near))
+    improved = False
+    i = 0
+    while i < m - 1:
+        a = t[i]
+        hs = i
+        hp = _pred_hop(pos, m, a, closed)
+        moved = False
+        for k in range(near.shape[1]):
+            c = near[a, k]
+            if pos[c] < 0:
+                continue
+            ac = times[a, c]
+            succ_gain = times[a, t[hs + 1]] - ac
+            pred_gain = times[t[hp], a] - ac if hp >= 0 else -1.0
+            if succ_gain <= 0 and pred_gain <= 0:
+                break
+            if succ_gain > 0:
+                hc = _succ_hop(pos, m, c)
+                if hc >= 0 and abs(hc - hs) >= 2:
+                    delta = times[t[hs + 1], t[hc + 1]] - times[c, t[hc + 1]] - succ_gain
+                    if delta < -EPS:
+                        _reverse(t, min(hs, hc) + 1, max(hs, hc))
+                        moved = True
+                        break
+            if pred_gain > 0:
+                hc = _pred_hop(pos, m, c, closed)
+                if hc >= 0 and abs(hc - hp) >= 2:
+                    delta = times[t[hp], t[hc]] - times[t[hc], c] - pred_gain
+                    if delta < -EPS:
+                        _reverse(t, min(hp, hc) + 1, max(hp, hc))
+                        moved = True
+                        break
+        if moved:
+            improved = True
+            pos = _positions(t, m, len(near))
+        else:
+            i += 1
+    return improved
+
+
+@jit
+def shorten(times, near, t, m, symmetric, scratch):
+    """2-opt and Or-opt (segments of 1 to 3) until neither shortens the tour.
+
+    2-opt tries its moves along the neighbour lists ``near`` (every pair of hops on an
+    asymmetric matrix, where a reversal changes the length of every hop between); Or-opt
+    tries every hop for every segment (a full sweep of it is faster here than a scan of
+    the lists, which must skip the many unvisited neighbours).
+    """
     while True:
-        while two_opt_sweep(times, t, m, symmetric):
-            pass
+        if symmetric:
+            while two_opt_near(times, near, t, m):
+                pass
+        else:
+            while two_opt_sweep(times, t, m, symmetric):
+                pass
         if not or_opt_sweep(times, t, m, symmetric, 3, scratch):
             return
 
