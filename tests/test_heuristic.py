@@ -79,7 +79,7 @@ def test_shortening_reaches_a_two_opt_and_or_opt_optimum(instance):
     data = TourData.of(instance.times, instance.scores, np.inf)
     t = _shuffled_tour(instance)
     buf = tour_ops.buffer(t, instance.n)
-    tour_ops.shorten(data.times, data.near, buf, len(t), data.symmetric, np.empty_like(buf))
+    tour_ops.shorten(data.times, data.near, buf, len(t), data.symmetric, np.empty_like(buf), np.inf)
     short = buf[: len(t)]
     assert sorted(short) == sorted(t) and short[0] == t[0] and short[-1] == t[-1]
     base = _length(data.times, short)

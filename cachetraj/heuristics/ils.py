@@ -27,7 +27,7 @@ import numpy as np
 from cachetraj.check import check
 from cachetraj.errors import InputError, TourError
 from cachetraj.heuristics import tour_ops
-from cachetraj.heuristics.greedy import greedy_tour
+from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.heuristics.jit import integer, jit, new_state, now, uniform
 from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
@@ -80,7 +80,8 @@ def heuristic(
         Number of perturbation rounds (``None``: until the time limit).
     initial
         A feasible tour (location ids, start to end) to start from, e.g. the tour of an
-        earlier solve with other scores; by default the paper's greedy (added-time utility).
+        earlier solve with other scores; by default the empty tour, which the first descent fills
+        by ratio insertion as the paper's greedy (added-time utility) does, and improves.
         Not used by the large-instance search.
     large
         Use the candidate-list search of :mod:`.large` (no dense matrix; needs coordinates).
@@ -265,7 +266,7 @@ def _better(score, length, best_score, best_length):
 
 def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.ndarray | None:
     if initial is None:
-        tour = greedy_tour(instance, per_total_time=False)
+        tour = shortest_start(instance)
         return None if tour is None else np.array(tour)
     try:
         check(instance, list(initial))

@@ -33,7 +33,7 @@ def fill_and_shorten(problem, limit, t, m, open_, deadline, scratch, state):
     """Alternate shortening (2-opt, Or-opt) and ratio insertion until nothing more fits."""
     times, near, scores, symmetric = problem
     while True:
-        tour_ops.shorten(times, near, t, m, symmetric, scratch)
+        tour_ops.shorten(times, near, t, m, symmetric, scratch, deadline)
         slack = limit - tour_ops.length(times, t, m)
         m, changed = tour_ops.insert_greedily(times, scores, t, m, open_, slack, 0.0, state)
         if not changed or now() >= deadline:

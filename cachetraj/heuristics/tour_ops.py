@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cachetraj.heuristics.jit import jit, uniform
+from cachetraj.heuristics.jit import jit, now, uniform
 
 #: Smallest length change that counts as an improvement (guards against float cycling).
 EPS = 1e-9
@@ -254,15 +254,15 @@ def two_opt_near(times, near, t, m):
 
 
 @jit
-def shorten(times, near, t, m, symmetric, scratch):
-    """2-opt and Or-opt (segments of 1 to 3) until neither shortens the tour.
+def shorten(times, near, t, m, symmetric, scratch, deadline):
+    """2-opt and Or-opt (segments of 1 to 3) until neither shortens the tour (or the deadline).
 
     2-opt tries its moves along the neighbour lists ``near`` (every pair of hops on an
     asymmetric matrix, where a reversal changes the length of every hop between); Or-opt
     tries every hop for every segment (a full sweep of it is faster here than a scan of
     the lists, which must skip the many unvisited neighbours).
     """
-    while True:
+    while now() < deadline:
         if symmetric:
             while two_opt_near(times, near, t, m):
                 pass
