@@ -158,9 +158,8 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
     start = t[:m].copy()
     current = t.copy()
     cm = improve(problem, limit, current, m, deadline, scratch, state)
-    current_score = tour_ops.score(scores, current, cm)
     t[:] = current
-    m, best_score = cm, current_score
+    m, best_score = cm, tour_ops.score(scores, current, cm)
     best_length = tour_ops.length(times, t, m)
     candidate = np.empty_like(t)
     found, stale, iteration = 0, 0, 0
@@ -173,7 +172,7 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
         key_score = tour_ops.score(scores, candidate, km)
         if key_score >= ACCEPT * best_score - tour_ops.EPS:
             current[:] = candidate
-            cm, current_score = km, key_score
+            cm = km
         key_length = tour_ops.length(times, candidate, km)
         if _better(key_score, key_length, best_score, best_length):
             t[:] = candidate
@@ -190,7 +189,6 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
                 else:
                     current[:] = t
                     cm = m
-                current_score = tour_ops.score(scores, current, cm)
     return m, iteration, found
 
 

@@ -42,7 +42,7 @@ class TourData:
         return self.times, self.near, self.scores, self.symmetric
 
 
-#: Length of the neighbour lists that 2-opt and Or-opt try their moves along.
+#: Length of the neighbour lists that 2-opt tries its moves along.
 NEIGHBOURS = 12
 
 
