@@ -64,35 +64,62 @@ def _reversed(t, i, j):
     return np.concatenate((t[: i + 1], t[i + 1 : j + 1][::-1], t[j + 1 :]))
 
 
-def _relocated(t, p, q):
-    # the location at position p moved into hop q of the tour
-    node, rest = t[p], np.delete(t, p)
-    at = q + 1 if q < p else q
-    return np.insert(rest, at, node)
+def _moved_segments(t):
+    # every tour with one segment of 1 to 3 interior locations moved elsewhere, either way
+    interior = len(t) - 2
+    for size in range(1, 4):
+        for p in range(1, interior - size + 2):
+            segment, rest = t[p : p + size], np.concatenate((t[:p], t[p + size :]))
+            for at in range(1, len(rest)):
+                if at != p:
+                    for piece in (segment, segment[::-1]):
+                        yield np.concatenate((rest[:at], piece, rest[at:]))
+
+
+def _assert_local_optimum(times, short):
+    base = _length(times, short)
+    hops = len(short) - 1
+    for i in range(hops):
+        for j in range(i + 2, hops):
+            assert _length(times, _reversed(short, i, j)) >= base - 1e-7
+    for moved in _moved_segments(short):
+        assert _length(times, moved) >= base - 1e-7
+
+
+def _changed(instance, t, rng):
+    # the tour after a random change: a location in or out, or a reversed stretch
+    inner = list(t[1:-1])
+    off = [int(k) for k in instance.customers if k not in t]
+    kind = rng.integers(3)
+    if kind == 0 and off:
+        inner.insert(int(rng.integers(len(inner) + 1)), off[int(rng.integers(len(off)))])
+    elif kind == 1 and len(inner) > 1:
+        inner.pop(int(rng.integers(len(inner))))
+    elif len(inner) > 2:
+        i, j = sorted(rng.choice(len(inner) + 1, 2, replace=False))
+        inner[i:j] = inner[i:j][::-1]
+    return np.array([t[0], *inner, t[-1]])
 
 
 @settings(max_examples=200, deadline=None)
 @given(tiny_instances(max_n=9))
 def test_shortening_reaches_a_two_opt_and_or_opt_optimum(instance):
-    # judged by brute force over every reversal and every single relocation, on the tour
-    # the compiled sweeps return, with lengths recomputed here
+    # judged by brute force over every reversal and every segment move, on the tours the
+    # compiled sweeps return, with lengths recomputed here; the workspace carries the last
+    # local optimum into the next call, which re-examines only what changed since
     data = TourData.of(instance.times, instance.scores, np.inf)
-    t = _shuffled_tour(instance)
-    buf = tour_ops.buffer(t, instance.n)
-    tour_ops.shorten(data.times, data.near, buf, len(t), data.symmetric, np.empty_like(buf), np.inf)
-    short = buf[: len(t)]
-    assert sorted(short) == sorted(t) and short[0] == t[0] and short[-1] == t[-1]
-    base = _length(data.times, short)
-    assert base <= _length(data.times, t) + 1e-9
-    assert tour_ops.length(data.times, buf, len(t)) == pytest.approx(base)
-    hops = len(t) - 1
-    for i in range(hops):
-        for j in range(i + 2, hops):
-            assert _length(data.times, _reversed(short, i, j)) >= base - 1e-7
-    for p in range(1, hops):
-        for q in range(hops):
-            if q not in (p - 1, p):
-                assert _length(data.times, _relocated(short, p, q)) >= base - 1e-7
+    rng = np.random.default_rng(len(instance.ids))
+    work = tour_ops.workspace(instance.n)
+    t = _shuffled_tour(instance, share=0.6)
+    for _ in range(4):
+        buf = tour_ops.buffer(t, instance.n)
+        tour_ops.shorten(data.times, data.near, buf, len(t), data.symmetric, work, np.inf)
+        short = buf[: len(t)]
+        assert sorted(short) == sorted(t) and short[0] == t[0] and short[-1] == t[-1]
+        assert _length(data.times, short) <= _length(data.times, t) + 1e-9
+        assert tour_ops.length(data.times, buf, len(t)) == pytest.approx(_length(data.times, short))
+        _assert_local_optimum(data.times, short)
+        t = _changed(instance, short, rng)
 
 
 @settings(max_examples=200, deadline=None)
@@ -176,7 +203,8 @@ def test_improve_never_loses(tiny_closed):
     buf = tour_ops.buffer(np.array([0, 1, 0]), tiny_closed.n)
     state = np.ones(1, dtype=np.uint64)
     limit = tiny_closed.budget + 1e-6
-    m = improve(data.problem(), limit, buf, 3, np.inf, buf.copy(), state)
+    work = tour_ops.workspace(tiny_closed.n)
+    m = improve(data.problem(), limit, buf, 3, np.inf, work, state)
     checked = check(tiny_closed, tiny_closed.ids_of(buf[:m]))
     assert checked.score >= tiny_closed.scores[[0, 1]].sum()
 

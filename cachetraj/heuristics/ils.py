@@ -150,14 +150,14 @@ def search(
 def _search(problem, limit, t, m, state, deadline, max_iterations):
     # the best tour is left in t[:m]; returns (m, iterations, best iteration)
     times, _, scores, _ = problem
-    scratch = np.empty_like(t)
+    work = tour_ops.workspace(len(scores))
     ceiling = 0.0
     for s in scores:
         if s > 0:
             ceiling += s
     start = t[:m].copy()
     current = t.copy()
-    cm = improve(problem, limit, current, m, deadline, scratch, state)
+    cm = improve(problem, limit, current, m, deadline, work, state)
     t[:] = current
     m, best_score = cm, tour_ops.score(scores, current, cm)
     best_length = tour_ops.length(times, t, m)
@@ -168,7 +168,7 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
             break  # out of time, or every location with a score is on the tour
         iteration += 1
         candidate[:] = current
-        km = _perturb_and_repair(problem, limit, candidate, cm, stale, deadline, scratch, state)
+        km = _perturb_and_repair(problem, limit, candidate, cm, stale, deadline, work, state)
         key_score = tour_ops.score(scores, candidate, km)
         if key_score >= ACCEPT * best_score - tour_ops.EPS:
             current[:] = candidate
@@ -185,7 +185,7 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
             if stale % RESTART_AFTER == 0:
                 # alternately back to the best tour and afresh from a noisy construction
                 if (stale // RESTART_AFTER) % 2:
-                    cm = _fresh_start(problem, limit, start, current, deadline, scratch, state)
+                    cm = _fresh_start(problem, limit, start, current, deadline, work, state)
                 else:
                     current[:] = t
                     cm = m
@@ -193,10 +193,10 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
 
 
 @jit
-def _perturb_and_repair(problem, limit, t, m, stale, deadline, scratch, state):
+def _perturb_and_repair(problem, limit, t, m, stale, deadline, work, state):
     times, _, scores, _ = problem
     if uniform(state) < LOOSEN:
-        return _loosen_and_repair(problem, limit, t, m, deadline, scratch, state)
+        return _loosen_and_repair(problem, limit, t, m, deadline, work, state)
     interior = m - 2
     out = np.zeros(len(scores), np.bool_)
     if interior > 0:
@@ -221,24 +221,24 @@ def _perturb_and_repair(problem, limit, t, m, stale, deadline, scratch, state):
     open_ = open_mask(scores, t, m) & ~out
     slack = limit - tour_ops.length(times, t, m)
     m, _ = tour_ops.insert_greedily(times, scores, t, m, open_, slack, NOISE, state)
-    return improve(problem, limit, t, m, deadline, scratch, state)
+    return improve(problem, limit, t, m, deadline, work, state)
 
 
 @jit
-def _loosen_and_repair(problem, limit, t, m, deadline, scratch, state):
+def _loosen_and_repair(problem, limit, t, m, deadline, work, state):
     # Strategic oscillation: the local optimum of a budget up to LOOSEN_MAX larger may take
     # in a far region worth more than the cheap locations near the route; cutting it back
     # to the budget by lowest score per saved time keeps that region if it pays. Removal
     # moves alone cannot get there: every step that drops cheap locations loses score.
     times, _, scores, _ = problem
     looser = limit * (1 + uniform(state) * LOOSEN_MAX)
-    m = improve(problem, looser, t, m, deadline, scratch, state)
+    m = improve(problem, looser, t, m, deadline, work, state)
     m = tour_ops.drop_until_fits(times, scores, t, m, limit)
-    return improve(problem, limit, t, m, deadline, scratch, state)
+    return improve(problem, limit, t, m, deadline, work, state)
 
 
 @jit
-def _fresh_start(problem, limit, start, t, deadline, scratch, state):
+def _fresh_start(problem, limit, start, t, deadline, work, state):
     # the tour emptied (but for the start-to-end path it began with), refilled with noise
     times, _, scores, _ = problem
     first, last = start[0], start[len(start) - 1]
@@ -251,7 +251,7 @@ def _fresh_start(problem, limit, start, t, deadline, scratch, state):
     open_ = open_mask(scores, t, m)
     slack = limit - tour_ops.length(times, t, m)
     m, _ = tour_ops.insert_greedily(times, scores, t, m, open_, slack, FRESH_NOISE, state)
-    return improve(problem, limit, t, m, deadline, scratch, state)
+    return improve(problem, limit, t, m, deadline, work, state)
 
 
 @jit

@@ -29,11 +29,11 @@ def open_mask(scores, t, m):
 
 
 @jit
-def fill_and_shorten(problem, limit, t, m, open_, deadline, scratch, state):
+def fill_and_shorten(problem, limit, t, m, open_, deadline, work, state):
     """Alternate shortening (2-opt, Or-opt) and ratio insertion until nothing more fits."""
     times, near, scores, symmetric = problem
     while True:
-        tour_ops.shorten(times, near, t, m, symmetric, scratch, deadline)
+        tour_ops.shorten(times, near, t, m, symmetric, work, deadline)
         slack = limit - tour_ops.length(times, t, m)
         m, changed = tour_ops.insert_greedily(times, scores, t, m, open_, slack, 0.0, state)
         if not changed or now() >= deadline:
@@ -41,7 +41,7 @@ def fill_and_shorten(problem, limit, t, m, open_, deadline, scratch, state):
 
 
 @jit
-def improve(problem, limit, t, m, deadline, scratch, state):
+def improve(problem, limit, t, m, deadline, work, state):
     """Local optimum for insertion, 2-opt, Or-opt and visited/unvisited exchanges.
 
     Each accepted move raises the score or keeps it and shortens the tour, so this ends;
@@ -50,7 +50,7 @@ def improve(problem, limit, t, m, deadline, scratch, state):
     times, _, scores, _ = problem
     open_ = open_mask(scores, t, m)
     while True:
-        m = fill_and_shorten(problem, limit, t, m, open_, deadline, scratch, state)
+        m = fill_and_shorten(problem, limit, t, m, open_, deadline, work, state)
         if now() >= deadline:
             return m
         found, position, node, hop, _, _ = tour_ops.best_swap(times, scores, t, m, open_, limit)
@@ -81,7 +81,7 @@ def greedy_2opt(instance: Instance, *, time_limit: float | None = None, seed: in
         len(tour),
         open_mask(data.scores, t, len(tour)),
         np.inf,
-        np.empty_like(t),
+        tour_ops.workspace(instance.n),
         np.ones(1, dtype=np.uint64),  # no noise: the generator is never drawn from
     )
     return Result.from_indices(

@@ -146,21 +146,41 @@ def move_segment(t, m, p, size, q, reverse, scratch):
 
 
 @jit
-def or_opt_sweep(times, t, m, symmetric, max_segment, scratch):
+def _dirty_hops(t, m, dirty, out):
+    # hops with a dirty end, into out; returns their number
+    count = 0
+    for h in range(m - 1):
+        if dirty[t[h]] or dirty[t[h + 1]]:
+            out[count] = h
+            count += 1
+    return count
+
+
+@jit
+def or_opt_sweep(times, t, m, symmetric, max_segment, scratch, dirty):
     """Move each segment of up to ``max_segment`` locations to its best other hop, if shorter.
 
-    Segments are tried in both directions; returns whether any move was applied.
+    Segments are tried in both directions. Only moves that involve a ``dirty`` location
+    are tried: a segment with a dirty location in it or next to it goes to every hop,
+    any other segment only to hops with a dirty end. The ends of every applied move
+    become dirty. Returns whether any move was applied.
     """
     improved = False
+    hops = np.empty(m, np.int64)
+    dirty_hops = _dirty_hops(t, m, dirty, hops)
     for size in range(1, max_segment + 1):
         p = 1
         while p + size <= m - 1:
+            touched = False
+            for k in range(p - 1, p + size + 1):
+                touched = touched or dirty[t[k]]
             f, last = t[p], t[p + size - 1]
             before, after = t[p - 1], t[p + size]
             gain = times[before, f] + times[last, after] - times[before, after]
             turned = 0.0 if symmetric or size == 1 else _reversal(times, t, p, p + size - 1)
             best, best_q, best_reverse = -EPS, -1, False
-            for q in range(m - 1):
+            for r in range(m - 1 if touched else dirty_hops):
+                q = r if touched else hops[r]
                 if p - 1 <= q <= p + size - 1:
                     continue
                 x, y = t[q], t[q + 1]
@@ -172,7 +192,10 @@ def or_opt_sweep(times, t, m, symmetric, max_segment, scratch):
                     if backward < best:
                         best, best_q, best_reverse = backward, q, True
             if best_q >= 0:
+                for v in (before, after, f, last, t[best_q], t[best_q + 1]):
+                    dirty[v] = True
                 move_segment(t, m, p, size, best_q, best_reverse, scratch)
+                dirty_hops = _dirty_hops(t, m, dirty, hops)
                 improved = True
             else:
                 p += 1
@@ -186,6 +209,14 @@ def _positions(t, m, n):
     for h in range(m - 1, -1, -1):
         pos[t[h]] = h
     return pos
+
+
+@jit
+def _reverse_marked(t, low, high, dirty):
+    # the 2-opt move on hops low and high, marking the ends of the two new hops
+    _reverse(t, low + 1, high)
+    for v in (t[low], t[low + 1], t[high], t[high + 1]):
+        dirty[v] = True
 
 
 @jit
@@ -203,13 +234,13 @@ def _pred_hop(pos, m, c, closed):
 
 
 @jit
-def two_opt_near(times, near, t, m):
+def two_opt_near(times, near, t, m, dirty):
     """Improving 2-opt moves along the neighbour lists (symmetric matrix); any applied?
 
     A move joining ``a`` to ``c`` and their successors (or predecessors) improves only if
     one new hop is shorter than the hop it replaces at its end, so each location tries the
     neighbours nearer than its own successor or predecessor; with lists of every location
-    this finds every improving move.
+    this finds every improving move. The four ends of every applied move become dirty.
     """
     closed = t[0] == t[m - 1]
     pos = _positions(t, m, len(near))
@@ -234,7 +265,7 @@ def two_opt_near(times, near, t, m):
                 if hc >= 0 and abs(hc - hs) >= 2:
                     delta = times[t[hs + 1], t[hc + 1]] - times[c, t[hc + 1]] - succ_gain
                     if delta < -EPS:
-                        _reverse(t, min(hs, hc) + 1, max(hs, hc))
+                        _reverse_marked(t, min(hs, hc), max(hs, hc), dirty)
                         moved = True
                         break
             if pred_gain > 0:
@@ -242,7 +273,7 @@ def two_opt_near(times, near, t, m):
                 if hc >= 0 and abs(hc - hp) >= 2:
                     delta = times[t[hp], t[hc]] - times[t[hc], c] - pred_gain
                     if delta < -EPS:
-                        _reverse(t, min(hp, hc) + 1, max(hp, hc))
+                        _reverse_marked(t, min(hp, hc), max(hp, hc), dirty)
                         moved = True
                         break
         if moved:
@@ -254,22 +285,64 @@ def two_opt_near(times, near, t, m):
 
 
 @jit
-def shorten(times, near, t, m, symmetric, scratch, deadline):
+def workspace(n):
+    """Buffers :func:`shorten` needs for ``n`` locations: a scratch tour, and the tour
+    neighbours of each location in the last local optimum (none yet)."""
+    return np.zeros(n + 1, dtype=np.int64), np.full((n, 2), -1, dtype=np.int64)
+
+
+@jit
+def _tour_neighbours(t, m, p, closed):
+    # (predecessor, successor) of the location at position p, -1 past the ends of a path
+    pred = t[p - 1] if p > 0 else (t[m - 2] if closed else -1)
+    return pred, (t[p + 1] if p < m - 1 else -1)
+
+
+@jit
+def _mark_changed(t, m, links, dirty):
+    # dirty: the locations whose tour neighbours are not those of the last local optimum
+    closed = t[0] == t[m - 1]
+    for p in range(m - 1 if closed else m):
+        pred, succ = _tour_neighbours(t, m, p, closed)
+        a, b = links[t[p], 0], links[t[p], 1]
+        if not ((a == pred and b == succ) or (a == succ and b == pred)):
+            dirty[t[p]] = True
+
+
+@jit
+def _remember(t, m, links):
+    closed = t[0] == t[m - 1]
+    links[:] = -1
+    for p in range(m - 1 if closed else m):
+        links[t[p], 0], links[t[p], 1] = _tour_neighbours(t, m, p, closed)
+
+
+@jit
+def shorten(times, near, t, m, symmetric, work, deadline):
     """2-opt and Or-opt (segments of 1 to 3) until neither shortens the tour (or the deadline).
 
     2-opt tries its moves along the neighbour lists ``near`` (every pair of hops on an
-    asymmetric matrix, where a reversal changes the length of every hop between); Or-opt
-    tries every hop for every segment (a full sweep of it is faster here than a scan of
-    the lists, which must skip the many unvisited neighbours).
+    asymmetric matrix, where a reversal changes the length of every hop between). Or-opt,
+    the costlier, tries only moves that involve a location whose tour neighbours differ
+    from those in the last local optimum this ``work`` (:func:`workspace`) saw: on a
+    symmetric matrix every other move has the length change it had there, where it did not
+    improve. So a tour changed in a few places is re-optimised at the cost of those places.
     """
+    scratch, links = work
+    dirty = np.zeros(len(near), np.bool_)
+    if symmetric:
+        _mark_changed(t, m, links, dirty)
+    else:
+        dirty[:] = True
     while now() < deadline:
         if symmetric:
-            while two_opt_near(times, near, t, m):
+            while two_opt_near(times, near, t, m, dirty):
                 pass
         else:
             while two_opt_sweep(times, t, m, symmetric):
                 pass
-        if not or_opt_sweep(times, t, m, symmetric, 3, scratch):
+        if not or_opt_sweep(times, t, m, symmetric, 3, scratch, dirty):
+            _remember(t, m, links)
             return
 
 
