@@ -10,6 +10,9 @@ available, else the HiGHS loop), cached in a CSV so reruns are cheap. Instances 
 optimum is not proven are measured against the best score known (the exact solver's tour or
 any heuristic's) and counted apart.
 
+``--oplib`` instead runs the OPLib instances of ``../shared/benchmarks/op`` (``--min-nodes``
+and up) against their published values: proven optima, or best known (counted apart).
+
 ``--large`` instead runs 1 000 and 10 000 locations: time, peak memory (tracemalloc, in a
 separate run) and score of the candidate-list ``heuristic`` against ``greedy-added`` (which
 needs the dense matrix, so it only runs up to ``--greedy-cap`` locations).
@@ -17,6 +20,7 @@ needs the dense matrix, so it only runs up to ``--greedy-cap`` locations).
 Usage::
 
     python benchmarks/bench_heuristics.py --seeds 5 --time 0.5 --runs 3
+    python benchmarks/bench_heuristics.py --oplib --time 1 --runs 1
     python benchmarks/bench_heuristics.py --large --time 10
 """
 
@@ -34,20 +38,26 @@ from tqdm import tqdm
 
 from cachetraj import Instance, check, check_result
 from cachetraj.generate import paper_instance
+from cachetraj.io import read_oplib
 from cachetraj.methods import solve
 
 RESULTS = Path(__file__).resolve().parent / "results"
-#: PyVRP works in integers: travel time and score scales (see PEERS.md).
-TIME_SCALE = 1e4
-PRIZE_SCALE = 1e6
+OP_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "op"
+#: PyVRP works in integers: the budget becomes this many distance units, and a mean score
+#: this many prize units (PEERS.md: prizes far above distances, below PyVRP's penalty cap;
+#: on the paper's instances about x1e4 per minute and x1e6 per score unit).
+BUDGET_UNITS = 1e5
+PRIZE_UNITS = 5e6
 
 
 def pyvrp_solve(instance: Instance, time_limit: float, seed: int):
     """PyVRP 0.14 as an orienteering solver; ``None`` if PyVRP is not installed.
 
-    Every location optional with prize = score x 1e6; one vehicle with ``max_distance`` =
-    budget; integer distances = times x 1e4 rounded up (a tour PyVRP finds feasible is
-    feasible in real times) at unit cost, small against the prizes. Returns
+    Every location optional with prize = score scaled to :data:`PRIZE_UNITS` per mean
+    score; one vehicle with ``max_distance`` = budget; integer distances = times scaled to
+    :data:`BUDGET_UNITS` per budget, rounded up (a tour PyVRP finds feasible is feasible in
+    real times), at unit cost, small against the prizes. Scaling per instance keeps that
+    balance on OPLib's integer distances too. Returns
     ``(score, seconds)`` after re-checking the tour in real times.
     """
     try:
@@ -57,22 +67,25 @@ def pyvrp_solve(instance: Instance, time_limit: float, seed: int):
         return None
     began = time.perf_counter()
     times = instance.times
+    positive = instance.scores[instance.scores > 0]
+    time_scale = BUDGET_UNITS / max(instance.budget, 1e-9)
+    prize_scale = PRIZE_UNITS / (float(positive.mean()) if len(positive) else 1.0)
     model = Model()
     locations = [model.add_location(x=0, y=0) for _ in range(instance.n)]
     depot = model.add_depot(locations[instance.start])
     end = depot if instance.closed else model.add_depot(locations[instance.end])
     customers = [int(k) for k in instance.customers]
     for k in customers:
-        prize = int(round(instance.scores[k] * PRIZE_SCALE))
+        prize = int(round(instance.scores[k] * prize_scale))
         model.add_client(locations[k], prize=prize, required=False)
     model.add_vehicle_type(
         1,
         start_depot=depot,
         end_depot=end,
-        max_distance=int(math.floor(instance.budget * TIME_SCALE)),
+        max_distance=int(math.floor(instance.budget * time_scale)),
         unit_distance_cost=1,
     )
-    scaled = np.ceil(times * TIME_SCALE).astype(np.int64)
+    scaled = np.ceil(times * time_scale).astype(np.int64)
     for i in range(instance.n):
         for j in range(instance.n):
             if i != j:
@@ -261,6 +274,63 @@ def run_large(args) -> None:
     print(f"(greedy-added needs the dense matrix: run only up to {args.greedy_cap} locations)")
 
 
+def run_oplib(args) -> None:
+    warm_up()
+    with open(args.op_dir / "known_values.csv", newline="") as handle:
+        known = [
+            row
+            for row in csv.DictReader(handle)
+            if row["set"].startswith("oplib") and int(row["n_nodes"]) >= args.min_nodes
+        ]
+    rows = []
+    for row in tqdm(known, desc="OPLib instances"):
+        instance = read_oplib(args.op_dir / row["instance"])
+        _ = instance.times  # built once, outside every method's clock
+        best, proven = float(row["best_known"]), row["proven_optimal"] == "true"
+        for run in range(args.runs):
+            result = solve(instance, "heuristic", time_limit=args.time, seed=run)
+            entries = [("heuristic", check_result(instance, result).score, result.runtime_s)]
+            found = pyvrp_solve(instance, args.time, run)
+            if found is not None:
+                entries.append(("pyvrp", *found))
+            for method, score, seconds in entries:
+                if proven and score > best + 1e-6:
+                    raise AssertionError(f"{method} beats the proven optimum of {row['instance']}")
+                rows.append(
+                    {
+                        "instance": Path(row["instance"]).name,
+                        "generation": row["set"].removeprefix("oplib_"),
+                        "nodes": instance.n,
+                        "method": method,
+                        "run": run,
+                        "score": score,
+                        "best_known": best,
+                        "proven": proven,
+                        "gap_pct": round(100 * max(0.0, best - score) / best, 4),
+                        "seconds": round(seconds, 4),
+                    }
+                )
+    write_csv(rows, args.results / "heuristics_oplib.csv")
+    print(
+        f"\nGap to the published value, OPLib, {args.min_nodes}+ nodes, "
+        f"{args.time:g} s per run, {args.runs} run(s) each"
+    )
+    print(
+        f"{'nodes':>9} {'method':<10} {'mean gap %':>10} {'worst %':>8} {'count':>6} {'proven':>7}"
+    )
+    bands = [(0, 100), (100, 200), (200, 401)]
+    for low, high in bands:
+        for method in dict.fromkeys(r["method"] for r in rows):
+            chosen = [r for r in rows if r["method"] == method and low <= r["nodes"] < high]
+            if chosen:
+                gaps = [r["gap_pct"] for r in chosen]
+                proven = sum(r["proven"] for r in chosen)
+                print(
+                    f"{f'{low}-{high - 1}':>9} {method:<10} {np.mean(gaps):>10.3f} "
+                    f"{np.max(gaps):>8.3f} {len(chosen):>6} {proven:>7}"
+                )
+
+
 def write_csv(rows: list[dict], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as handle:
@@ -283,6 +353,9 @@ def main() -> None:
     parser.add_argument(
         "--long-time", type=float, default=None, help="also run heuristic and PyVRP this long"
     )
+    parser.add_argument("--oplib", action="store_true")
+    parser.add_argument("--op-dir", type=Path, default=OP_DIR, help="the OP benchmark folder")
+    parser.add_argument("--min-nodes", type=int, default=0, help="smallest OPLib instance run")
     parser.add_argument("--large", action="store_true")
     parser.add_argument("--large-sizes", type=int, nargs="+", default=[1000, 10000])
     parser.add_argument("--large-budgets", type=float, nargs="+", default=[4, 8, 16])
@@ -292,6 +365,9 @@ def main() -> None:
     if args.large:
         args.time = 10.0 if args.time is None else args.time
         run_large(args)
+    elif args.oplib:
+        args.time = 1.0 if args.time is None else args.time
+        run_oplib(args)
     else:
         args.time = 0.5 if args.time is None else args.time
         run_paper(args)

@@ -14,6 +14,7 @@ import pyomo.environ as pyo
 import pytest
 from conftest import OP_DIR, assert_matches_brute_force, tiny_instances
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cachetraj import Instance, check, check_result, paper_instance
 from cachetraj.io import read_instance
@@ -177,6 +178,53 @@ def test_fractional_separation_finds_the_violated_set():
     for subset, k in found:
         inside = np.isin(tails, list(subset)) & ~np.isin(heads, list(subset))
         assert values[inside].sum() < visits[k] - 1e-3
+
+
+@st.composite
+def circulations(draw):
+    # an LP-like point: weighted cycles (through the depot 0 or not), visits = inflow
+    n = draw(st.integers(3, 8))
+    flow: dict[tuple[int, int], float] = {}
+    for _ in range(draw(st.integers(1, 5))):
+        cycle = draw(st.permutations(range(n)))[: draw(st.integers(2, n))]
+        weight = draw(st.floats(0.05, 1.0))
+        for i, j in zip(cycle, cycle[1:] + cycle[:1], strict=True):
+            flow[i, j] = flow.get((i, j), 0.0) + weight
+    arcs = sorted(flow)
+    tails = np.array([i for i, _ in arcs])
+    heads = np.array([j for _, j in arcs])
+    values = np.array([flow[a] for a in arcs])
+    visits = np.bincount(heads, weights=values, minlength=n)
+    return tails, heads, values, visits
+
+
+@settings(max_examples=300, deadline=None)
+@given(circulations())
+def test_fractional_separation_finds_a_violated_set_whenever_one_exists(point):
+    # judged against every vertex set avoiding the depot
+    tails, heads, values, visits = point
+    n, tolerance = len(visits), 1e-3
+
+    def violation(subset):
+        inside = np.zeros(n, dtype=bool)
+        inside[list(subset)] = True
+        leaving = values[inside[tails] & ~inside[heads]].sum()
+        return max(visits[k] for k in subset) - leaving
+
+    found = fractional_subtours(tails, heads, values, visits, 0, 0, tolerance=tolerance)
+    for subset, k in found:
+        assert 0 not in subset and k in subset
+        assert visits[k] == max(visits[i] for i in subset)
+        assert violation(subset) > tolerance
+    others = range(1, n)
+    subsets = [
+        [i for b, i in enumerate(others) if mask >> b & 1] for mask in range(1, 2 ** (n - 1))
+    ]
+    worst = max(violation(subset) for subset in subsets)
+    if worst > tolerance + 1e-9:
+        assert found
+    else:
+        assert not found
 
 
 def test_fractional_separation_by_min_cut_only():

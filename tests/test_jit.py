@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cachetraj.heuristics.jit import _drop_stale_machine_code, integer, new_state, uniform
+from cachetraj.jit import _drop_stale_machine_code, integer, new_state, uniform
 
 
 def test_generator_is_seeded_and_in_range():
@@ -20,16 +20,18 @@ def test_generator_is_seeded_and_in_range():
 
 def test_any_source_change_drops_all_cached_machine_code(tmp_path):
     # numba itself re-compiles a function only when its own file changes
-    (tmp_path / "moves.py").write_text("x = 1\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "moves.py").write_text("x = 1\n")
     (tmp_path / "search.py").write_text("y = 1\n")
     _drop_stale_machine_code(tmp_path)
-    cache = tmp_path / "__pycache__"
+    cache = tmp_path / "sub" / "__pycache__"
+    cache.mkdir()
     compiled = [cache / "search._search-10.py311.nbi", cache / "search._search-10.py311.1.nbc"]
     for path in compiled:
         path.write_bytes(b"machine code")
     _drop_stale_machine_code(tmp_path)  # nothing changed: kept
     assert all(path.exists() for path in compiled)
-    (tmp_path / "moves.py").write_text("x = 2\n")  # a callee's file, not the caller's
+    (tmp_path / "sub" / "moves.py").write_text("x = 2\n")  # a callee's file, not the caller's
     _drop_stale_machine_code(tmp_path)
     assert not any(path.exists() for path in compiled)
-    assert (cache / "numba-sources.sha256").exists()
+    assert (tmp_path / "__pycache__" / "numba-sources.sha256").exists()

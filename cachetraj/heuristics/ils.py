@@ -9,7 +9,7 @@ A tour replaces the current one if its score is within :data:`ACCEPT` of the bes
 (record-to-record travel); after a run of iterations without a new best the search
 restarts, alternately from the best tour and from a noisy construction. Perturbations grow
 with the number of iterations since the last new best, up to the whole tour. The search is
-compiled (:mod:`.jit`): an iteration at 80 locations costs tens of microseconds.
+compiled (:mod:`cachetraj.jit`): an iteration at 80 locations costs tens of microseconds.
 
 Determinism: every random choice comes from a generator seeded by ``seed``, so the same seed
 and the same number of iterations give the same tour. A wall-clock limit makes the
@@ -28,10 +28,10 @@ from cachetraj.check import check
 from cachetraj.errors import InputError, TourError
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.greedy import shortest_start
-from cachetraj.heuristics.jit import integer, jit, new_state, now, uniform
 from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.jit import integer, jit, new_state, now, uniform
 from cachetraj.result import Result
 
 #: Time limit when none is given (and no iteration budget either).

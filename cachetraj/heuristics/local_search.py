@@ -13,9 +13,9 @@ import numpy as np
 
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.greedy import greedy_tour
-from cachetraj.heuristics.jit import jit, now
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.jit import jit, now
 from cachetraj.result import Result
 
 

@@ -1,4 +1,4 @@
-"""Tour neighbourhoods on a dense travel-time matrix, compiled (:mod:`.jit`).
+"""Tour neighbourhoods on a dense travel-time matrix, compiled (:mod:`cachetraj.jit`).
 
 A tour lives in an int64 buffer ``t`` with room for every location plus one; its first ``m``
 entries run from start to end (``t[0] == t[m - 1]`` for a closed tour) and hop ``h`` is
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cachetraj.heuristics.jit import jit, now, uniform
+from cachetraj.jit import jit, now, uniform
 
 #: Smallest length change that counts as an improvement (guards against float cycling).
 EPS = 1e-9

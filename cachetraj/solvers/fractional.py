@@ -15,6 +15,8 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from cachetraj.jit import jit
+
 #: Arc values above which connected components are tried before any max-flow is run.
 _THRESHOLDS = (0.0, 0.3, 0.7)
 
@@ -58,19 +60,17 @@ def fractional_subtours(
     """
     n = len(visit_values)
     support = arc_values > 1e-9
-    tails, heads, caps = tails[support], heads[support], arc_values[support]
+    tails = np.ascontiguousarray(tails[support], dtype=np.int64)
+    heads = np.ascontiguousarray(heads[support], dtype=np.int64)
+    caps = np.ascontiguousarray(arc_values[support], dtype=np.float64)
     y = np.array(visit_values, dtype=float)
     y[[start, end]] = 0.0
-    source = [start, end]
     found: dict[frozenset[int], int] = {}
 
-    def report(members: np.ndarray) -> bool:
-        inside = np.flatnonzero(members)
-        k = int(inside[np.argmax(y[inside])])
-        if caps[members[tails] & ~members[heads]].sum() >= y[k] - tolerance:
-            return False
-        found.setdefault(frozenset(inside.tolist()), k)
-        return True
+    def report(members: np.ndarray) -> None:
+        if _violated(tails, heads, caps, members, y, tolerance):
+            inside = np.flatnonzero(members)
+            found.setdefault(frozenset(inside.tolist()), int(inside[np.argmax(y[inside])]))
 
     # Any vertex set may be tried, since its cut value is checked exactly.
     for threshold in _THRESHOLDS:
@@ -83,79 +83,110 @@ def fractional_subtours(
                 report(members)
     if found or not max_flow:
         return [(set(members), k) for members, k in found.items()]
-
-    # Max-flow from the source to each candidate, in decreasing y. A candidate whose cuts
-    # all hold is merged into the source: every set containing it then carries at least y of
-    # it >= y of any later candidate, so no violated set for a later one contains it.
-    network = _Network(n, tails.tolist(), heads.tolist(), caps.tolist())
-    merged = np.zeros(n, dtype=bool)
-    merged[source] = True
-    for k in np.argsort(-y, kind="stable"):
-        if y[k] <= tolerance:
-            break
-        sink_side = network.sink_side(merged, int(k), float(y[k]) - tolerance)
-        if sink_side is None or not report(sink_side):
-            merged[k] = True
+    for members in _min_cut_sets(n, tails, heads, caps, y, start, end, tolerance):
+        report(members)
     return [(set(members), k) for members, k in found.items()]
 
 
-class _Network:
-    """A small residual network for repeated max-flows (augmenting shortest paths).
+@jit
+def _violated(tails, heads, caps, members, y, tolerance):
+    # x*(delta+(S)) < max_{k in S} y*_k - tolerance for the set S = members
+    leaving, most = 0.0, 0.0
+    for a in range(len(tails)):
+        if members[tails[a]] and not members[heads[a]]:
+            leaving += caps[a]
+    for i in range(len(y)):
+        if members[i]:
+            most = max(most, y[i])
+    return leaving < most - tolerance
 
-    The flows here are at most 1 and the support graphs of LP points are sparse, so a few
-    breadth-first augmentations settle each one; the search stops as soon as the flow
-    reaches the value that rules out a violated cut.
-    """
 
-    def __init__(self, n: int, tails: list[int], heads: list[int], caps: list[float]):
-        self.n = n
-        self.heads: list[int] = []
-        self.caps: list[float] = []
-        self.out: list[list[int]] = [[] for _ in range(n)]
-        for i, j, c in zip(tails, heads, caps, strict=True):
-            # arc 2e runs i -> j with capacity c, its twin 2e + 1 is the residual j -> i
-            self.out[i].append(len(self.heads))
-            self.heads.append(j)
-            self.caps.append(c)
-            self.out[j].append(len(self.heads))
-            self.heads.append(i)
-            self.caps.append(0.0)
+@jit
+def _min_cut_sets(n, tails, heads, caps, y, start, end, tolerance):
+    # Max-flow from the source to each candidate, in decreasing y. A candidate whose cuts
+    # all hold is merged into the source: every set containing it then carries at least y of
+    # it >= y of any later candidate, so no violated set for a later one contains it.
+    # Returns the violated sink sides found, one row each.
+    first, arcs, to, capacity = _residual_network(n, tails, heads, caps)
+    merged = np.zeros(n, np.bool_)
+    merged[start] = merged[end] = True
+    sets = np.zeros((n, n), np.bool_)
+    count = 0
+    for k in np.argsort(-y, kind="mergesort"):
+        if y[k] <= tolerance:
+            break
+        side = _sink_side(first, arcs, to, capacity, merged, k, y[k] - tolerance)
+        if side[k] and _violated(tails, heads, caps, side, y, tolerance):
+            sets[count] = side
+            count += 1
+        else:
+            merged[k] = True
+    return sets[:count]
 
-    def sink_side(self, sources: np.ndarray, sink: int, enough: float) -> np.ndarray | None:
-        """Nodes the sources cannot reach once a maximum flow to ``sink`` is sent.
 
-        Returns ``None`` if the flow reaches ``enough`` (then no cut below it exists).
-        """
-        residual = list(self.caps)
-        heads, out = self.heads, self.out
-        roots = np.flatnonzero(sources).tolist()
-        flow = 0.0
-        while True:
-            via = [-1] * self.n
-            seen = [False] * self.n
-            for r in roots:
-                seen[r] = True
-            queue = list(roots)
-            for i in queue:
-                if seen[sink]:
-                    break
-                for arc in out[i]:
-                    j = heads[arc]
-                    if not seen[j] and residual[arc] > 1e-12:
-                        seen[j] = True
-                        via[j] = arc
-                        queue.append(j)
-            if not seen[sink]:
-                return ~np.array(seen)
-            bottleneck, j = float("inf"), sink
-            while via[j] >= 0:
-                bottleneck = min(bottleneck, residual[via[j]])
-                j = heads[via[j] ^ 1]
-            j = sink
-            while via[j] >= 0:
-                residual[via[j]] -= bottleneck
-                residual[via[j] ^ 1] += bottleneck
-                j = heads[via[j] ^ 1]
-            flow += bottleneck
-            if flow >= enough:
-                return None
+@jit
+def _residual_network(n, tails, heads, caps):
+    # arc 2e runs tails[e] -> heads[e] with capacity caps[e], its twin 2e + 1 is the residual
+    # arc back with none; arcs[first[i] : first[i + 1]] are the arcs leaving i
+    to = np.empty(2 * len(tails), np.int64)
+    capacity = np.zeros(2 * len(tails))
+    first = np.zeros(n + 1, np.int64)
+    for e in range(len(tails)):
+        to[2 * e], to[2 * e + 1] = heads[e], tails[e]
+        capacity[2 * e] = caps[e]
+        first[tails[e] + 1] += 1
+        first[heads[e] + 1] += 1
+    first = np.cumsum(first)
+    arcs = np.empty(2 * len(tails), np.int64)
+    filled = first[:-1].copy()
+    for arc in range(2 * len(tails)):
+        tail = to[arc ^ 1]
+        arcs[filled[tail]] = arc
+        filled[tail] += 1
+    return first, arcs, to, capacity
+
+
+@jit
+def _sink_side(first, arcs, to, capacity, sources, sink, enough):
+    # the nodes the sources cannot reach once a maximum flow to sink is sent (augmenting
+    # shortest paths: flows here are at most 1 and the support graphs sparse, so a few
+    # augmentations settle each); all False once the flow reaches enough (no cut below it)
+    n = len(sources)
+    residual = capacity.copy()
+    via = np.empty(n, np.int64)
+    seen = np.empty(n, np.bool_)
+    queue = np.empty(n, np.int64)
+    flow = 0.0
+    while True:
+        via[:] = -1
+        seen[:] = sources
+        tail = 0
+        for i in range(n):
+            if sources[i]:
+                queue[tail] = i
+                tail += 1
+        head = 0
+        while head < tail and not seen[sink]:
+            i = queue[head]
+            head += 1
+            for arc in arcs[first[i] : first[i + 1]]:
+                j = to[arc]
+                if not seen[j] and residual[arc] > 1e-12:
+                    seen[j] = True
+                    via[j] = arc
+                    queue[tail] = j
+                    tail += 1
+        if not seen[sink]:
+            return ~seen
+        bottleneck, j = np.inf, sink
+        while via[j] >= 0:
+            bottleneck = min(bottleneck, residual[via[j]])
+            j = to[via[j] ^ 1]
+        j = sink
+        while via[j] >= 0:
+            residual[via[j]] -= bottleneck
+            residual[via[j] ^ 1] += bottleneck
+            j = to[via[j] ^ 1]
+        flow += bottleneck
+        if flow >= enough:
+            return np.zeros(n, np.bool_)

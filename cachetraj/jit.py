@@ -1,7 +1,8 @@
-"""What the compiled search shares: the numba decorator, a clock and a seeded generator.
+"""What compiled code shares: the numba decorator, a clock and a seeded generator.
 
-The search runs as machine code (numba, compiled once per installation and cached beside
-the module), so a move costs nanoseconds instead of a numpy call's microseconds. Its random
+The local search and the max-flow separation run as machine code (numba, compiled once per
+installation and cached beside the modules), so a move or an augmenting path costs
+nanoseconds instead of a numpy or Python call's microseconds. Its random
 numbers come from a xorshift64* generator whose whole state is one ``uint64`` array that the
 caller seeds: the same seed gives the same stream on every machine and in every process.
 """
@@ -19,17 +20,16 @@ import numpy as np
 def _drop_stale_machine_code(package: Path) -> None:
     # numba re-compiles a cached function when its own file changes, not when a function it
     # calls from another file does; so any change to this package's sources drops all of
-    # its cached machine code (kept in __pycache__ beside the sources, if writable)
-    cache = package / "__pycache__"
-    sources = sorted(package.glob("*.py"))
+    # its cached machine code (kept in the __pycache__ folders beside the sources)
+    sources = sorted(package.rglob("*.py"))
     stamp = hashlib.sha256(b"".join(path.read_bytes() for path in sources)).hexdigest()
-    marker = cache / "numba-sources.sha256"
+    marker = package / "__pycache__" / "numba-sources.sha256"
     try:
         if marker.exists() and marker.read_text() == stamp:
             return
-        for stale in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+        for stale in [*package.rglob("*.nbi"), *package.rglob("*.nbc")]:
             stale.unlink()
-        cache.mkdir(exist_ok=True)
+        marker.parent.mkdir(exist_ok=True)
         marker.write_text(stamp)
     except OSError:
         pass  # a read-only installation: its sources do not change either
