@@ -27,10 +27,12 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from cachetraj import check_result, paper_instance
 from cachetraj.solvers.exact import solve_exact
+from cachetraj.solvers.fractional import fractional_subtours
 
 OPLIB = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "op" / "oplib"
 KROA = OPLIB / "instances" / "gen3" / "kroA150-gen3-50.oplib"
@@ -109,6 +111,16 @@ def summarise(rows: list[dict], labels: list[str]) -> None:
     print(line)
 
 
+def warm_up() -> None:
+    """Compile the start heuristic and the min-cut separation (numba) before any clock."""
+    solve_exact(paper_instance(15, 3, seed=0), engine="scip")
+    # a point whose violated set {1, 2} only a minimum cut finds
+    tails, heads = np.array([0, 1, 1, 2]), np.array([1, 0, 2, 1])
+    fractional_subtours(
+        tails, heads, np.array([0.75, 0.75, 0.2, 0.2]), np.array([1, 0.95, 0.2]), 0, 0
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--n", type=int, nargs="+", default=[80], help="locations besides depot")
@@ -140,6 +152,7 @@ def main() -> None:
 
         kroa = read_instance(KROA)
         cases.append((kroa, kroa.budget))
+    warm_up()
     rows = []
     work = [(case, config) for case in cases for config in configs]
     for (instance, budget), (label, engine, options) in tqdm(work, desc="solves"):
