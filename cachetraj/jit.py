@@ -2,9 +2,9 @@
 
 The local search and the max-flow separation run as machine code (numba, compiled once per
 installation and cached beside the modules), so a move or an augmenting path costs
-nanoseconds instead of a numpy or Python call's microseconds. Its random
-numbers come from a xorshift64* generator whose whole state is one ``uint64`` array that the
-caller seeds: the same seed gives the same stream on every machine and in every process.
+nanoseconds instead of a numpy or Python call's microseconds. Random numbers come from a
+xorshift64* generator whose whole state is one ``uint64`` array that the caller seeds: the
+same seed gives the same stream on every machine and in every process.
 """
 
 from __future__ import annotations

@@ -347,11 +347,17 @@ def shorten(times, near, t, m, symmetric, work, deadline):
 
 
 @jit
+def detour(times, a, c, b):
+    """Time added by visiting ``c`` between ``a`` and ``b`` (saved by leaving it out)."""
+    return times[a, c] + times[c, b] - times[a, b]
+
+
+@jit
 def cheapest_hop(times, t, m, c):
     """``(added time, hop)`` of inserting ``c`` at its cheapest hop (the first of equals)."""
     best, hop = np.inf, -1
     for h in range(m - 1):
-        cost = times[t[h], c] + times[c, t[h + 1]] - times[t[h], t[h + 1]]
+        cost = detour(times, t[h], c, t[h + 1])
         if cost < best:
             best, hop = cost, h
     return best, hop
@@ -389,10 +395,7 @@ def insert_greedily(times, scores, t, m, open_, slack, noise, state):
             break
         node, h = candidates[pick], hop[pick]
         slack -= cost[pick]
-        for s in range(m, h + 1, -1):
-            t[s] = t[s - 1]
-        t[h + 1] = node
-        m += 1
+        m = insert_at(t, m, h, node)
         open_[node] = False
         changed = True
         # candidates stay in their order: ties keep going to the first candidate
@@ -407,13 +410,22 @@ def insert_greedily(times, scores, t, m, open_, slack, noise, state):
                 continue
             if hop[k] > h:
                 hop[k] += 1
-            left = times[a, c] + times[c, node] - times[a, node]
+            left = detour(times, a, c, node)
             if left < cost[k] or (left == cost[k] and h < hop[k]):
                 cost[k], hop[k] = left, h
-            right = times[node, c] + times[c, b] - times[node, b]
+            right = detour(times, node, c, b)
             if right < cost[k] or (right == cost[k] and h + 1 < hop[k]):
                 cost[k], hop[k] = right, h + 1
     return m, changed
+
+
+@jit
+def insert_at(t, m, h, node):
+    """Insert ``node`` into hop ``h``; returns the new ``m``."""
+    for s in range(m, h + 1, -1):
+        t[s] = t[s - 1]
+    t[h + 1] = node
+    return m + 1
 
 
 @jit
@@ -431,7 +443,7 @@ def drop_until_fits(times, scores, t, m, budget):
     while total > budget and m > 2:
         worst, at, freed = np.inf, -1, 0.0
         for p in range(1, m - 1):
-            saved = times[t[p - 1], t[p]] + times[t[p], t[p + 1]] - times[t[p - 1], t[p + 1]]
+            saved = detour(times, t[p - 1], t[p], t[p + 1])
             ratio = scores[t[p]] / max(saved, EPS)
             if ratio < worst:
                 worst, at, freed = ratio, p, saved
@@ -457,7 +469,7 @@ def best_swap(times, scores, t, m, open_, budget):
     total = length(times, t, m)
     saved = np.empty(m)
     for p in range(1, m - 1):
-        saved[p] = times[t[p - 1], t[p]] + times[t[p], t[p + 1]] - times[t[p - 1], t[p + 1]]
+        saved[p] = detour(times, t[p - 1], t[p], t[p + 1])
     top_cost = np.empty(3)
     top_hop = np.empty(3, np.int64)
     found, best_gain, best_change = False, -np.inf, np.inf
@@ -469,7 +481,7 @@ def best_swap(times, scores, t, m, open_, budget):
         top_cost[:] = np.inf
         top_hop[:] = -1
         for h in range(hops):
-            cost = times[t[h], c] + times[c, t[h + 1]] - times[t[h], t[h + 1]]
+            cost = detour(times, t[h], c, t[h + 1])
             if cost < top_cost[2]:
                 k = 2
                 while k > 0 and cost < top_cost[k - 1]:
@@ -487,7 +499,7 @@ def best_swap(times, scores, t, m, open_, budget):
                     if into > p:
                         into -= 1
                     break
-            bridge = times[t[p - 1], c] + times[c, t[p + 1]] - times[t[p - 1], t[p + 1]]
+            bridge = detour(times, t[p - 1], c, t[p + 1])
             if bridge < added:
                 added, into = bridge, p - 1
             change = added - saved[p]
@@ -504,7 +516,4 @@ def best_swap(times, scores, t, m, open_, budget):
 @jit
 def apply_swap(t, m, position, node, hop):
     """The tour after a :func:`best_swap` move (``m`` is unchanged)."""
-    remove_at(t, m, position)
-    for s in range(m - 1, hop + 1, -1):
-        t[s] = t[s - 1]
-    t[hop + 1] = node
+    insert_at(t, remove_at(t, m, position), hop, node)
