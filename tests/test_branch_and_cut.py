@@ -180,6 +180,29 @@ def test_fractional_separation_finds_the_violated_set():
         assert values[inside].sum() < visits[k] - 1e-3
 
 
+def test_incumbent_does_not_cut_off_a_detour_optimum():
+    # Found by hypothesis: the optimum 1-6-2-5-4 passes through 5 (score 0) because 2-5-4 is
+    # shorter than 2-4; with the start tour 1-2-4 as incumbent SCIP's strong dual reductions
+    # kept only a subtour solution of score 2, and the bound fell to 1.
+    times = np.array(
+        [
+            [0, 12, 1, 1, 13, 1, 3],
+            [12, 0, 12, 13, 1, 12, 12],
+            [1, 12, 0, 2, 13, 1, 3],
+            [1, 13, 2, 0, 13, 1, 2],
+            [13, 1, 13, 13, 0, 11, 13],
+            [1, 12, 1, 1, 11, 0, 3],
+            [3, 12, 3, 2, 13, 3, 0],
+        ],
+        dtype=float,
+    )
+    instance = Instance.from_matrix(times, [0, 0, 1, 0, 0, 0, 1], budget=27, start=1, end=4)
+    for options in CONFIGS.values():
+        result = solve_scip(instance, **options)
+        assert_matches_brute_force(instance, result)
+        assert result.score == pytest.approx(2)
+
+
 @st.composite
 def circulations(draw):
     # an LP-like point: weighted cycles (through the depot 0 or not), visits = inflow

@@ -415,6 +415,11 @@ def _set_parameters(
     feastol = min(1e-6, max(1e-10, 0.1 * BUDGET_TOL / max(1.0, translation.largest_side)))
     scip.setRealParam("numerics/feastol", feastol)
     scip.setIntParam("randomization/randomseedshift", seed)
+    # Strong dual reductions may drop optimal solutions as long as one that SCIP's rows
+    # accept survives; the one that survives can be a tour with a subtour, which only the
+    # subtour handler rejects later. Seen: a path whose optimum detours through a zero-score
+    # location was "proven" one point below it with the heuristic's tour as incumbent.
+    scip.setBoolParam("misc/allowstrongdualreds", False)
     # Measured on the paper's instances: Gomory and aggregation cuts cost most of the root
     # time and are almost never applied next to the subtour cuts.
     scip.setIntParam("separating/gomory/freq", -1)
