@@ -74,11 +74,20 @@ def checked(instance: Instance, catalogue: Catalogue, result) -> float:
     files=st.integers(1, 4),
     closed=st.booleans(),
     integral=st.booleans(),
+    rewards=st.sampled_from(["location", "pairs"]),
+    warm_start=st.booleans(),
 )
-def test_exact_equals_brute_force(seed, optional, files, closed, integral):
+def test_exact_equals_brute_force(seed, optional, files, closed, integral, rewards, warm_start):
     instance, catalogue = random_problem(seed, optional, files, closed=closed, integral=integral)
     expected = brute_force_optimum(instance, catalogue)
-    result = solve_caching(instance, catalogue, method="exact", start_tour_method="greedy")
+    result = solve_caching(
+        instance,
+        catalogue,
+        method="exact",
+        start_tour_method="greedy",
+        rewards=rewards,
+        warm_start=warm_start,
+    )
     if expected is None:
         assert result.status == "infeasible"
         return
@@ -95,10 +104,17 @@ def test_exact_equals_brute_force(seed, optional, files, closed, integral):
 
 
 @settings(max_examples=15, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), optional=st.integers(0, 5), files=st.integers(1, 3))
-def test_highs_loop_engine_equals_brute_force(seed, optional, files):
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    optional=st.integers(0, 5),
+    files=st.integers(1, 3),
+    rewards=st.sampled_from(["location", "pairs"]),
+)
+def test_highs_loop_engine_equals_brute_force(seed, optional, files, rewards):
     instance, catalogue = random_problem(seed, optional, files)
-    result = solve_caching(instance, catalogue, engine="highs-loop", start_tour_method="greedy")
+    result = solve_caching(
+        instance, catalogue, engine="highs-loop", start_tour_method="greedy", rewards=rewards
+    )
     assert result.status == "optimal"
     expected = brute_force_optimum(instance, catalogue)
     assert checked(instance, catalogue, result) == pytest.approx(expected, abs=1e-6)
@@ -225,13 +241,42 @@ def test_path_over_budget_directly_but_not_through_a_detour():
 
 def test_model_is_built_on_utd(medium):
     instance, catalogue = medium
-    model = build_caching_model(instance, catalogue)
-    assert not model.objective.active and model.reward.active
-    assert len(model.subtour_cuts) == 0
-    assert {"x", "y", "flow_in", "flow_out", "budget_limit", "cached", "served"} <= {
-        component.local_name for component in model.component_objects()
-    }
-    assert all(catalogue.weights[i, f] > 0 for i, f in model.SERVED)
+    for rewards, own in (
+        ("pairs", {"served", "served_visit", "served_cache", "served_capacity"}),
+        ("location", {"reward_at", "reward_visit", "reward_cache"}),
+    ):
+        model = build_caching_model(instance, catalogue, rewards=rewards)
+        assert not model.objective.active and model.reward.active
+        assert len(model.subtour_cuts) == 0
+        assert {"x", "y", "flow_in", "flow_out", "budget_limit", "cached"} | own <= {
+            component.local_name for component in model.component_objects()
+        }
+    pairs = build_caching_model(instance, catalogue, rewards="pairs")
+    assert all(catalogue.weights[i, f] > 0 for i, f in pairs.SERVED)
+    with pytest.raises(ValueError, match="unknown reward form 'dense'"):
+        build_caching_model(instance, catalogue, rewards="dense")
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_location_form_equals_caches_times_utd(seed):
+    """Mid-size: the location form's optimum (reward cuts separated) equals the best over
+    every cache of the exact UTD optimum of that cache's rewards, which never builds the
+    joint model."""
+    rng = np.random.default_rng(seed)
+    coords = np.vstack([[0, 0], rng.uniform(-1, 1, (19, 2))])
+    instance = Instance.from_coordinates(coords, rng.uniform(0, 10, 20), budget=3.0)
+    catalogue = zipf_catalogue(instance, files=7, locality=0.7, sizes="uniform", seed=seed)
+    result = solve_caching(instance, catalogue, seed=seed)
+    assert result.status == "optimal"
+    best = 0.0
+    for r in range(catalogue.n_files + 1):
+        for cache in itertools.combinations(range(catalogue.n_files), r):
+            if catalogue.fits(cache):
+                scored = instance.with_scores(catalogue.location_rewards(cache))
+                best = max(best, solve(scored, "exact").score)
+    assert checked(instance, catalogue, result) == pytest.approx(best, abs=1e-6)
+    pairs = solve_caching(instance, catalogue, seed=seed, rewards="pairs")
+    assert pairs.score == pytest.approx(best, abs=1e-6)
 
 
 def test_misaligned_catalogue_rejected(medium):

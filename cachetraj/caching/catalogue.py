@@ -150,6 +150,11 @@ class Catalogue:
         weights.setflags(write=False)
         return weights
 
+    def nonzero_weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Locations, files and values of the positive weights, by location then file."""
+        rows, cols = np.nonzero(self.weights > 0)
+        return rows, cols, self.weights[rows, cols]
+
     def with_capacity(self, capacity: float) -> Catalogue:
         """The same catalogue with another capacity."""
         return dataclasses.replace(self, capacity=capacity)

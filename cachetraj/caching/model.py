@@ -1,34 +1,47 @@
 """The joint tour-and-cache model: the UTD model plus cache variables and linearised rewards.
 
 Built on :func:`cachetraj.models.build_utd_model` (same ``x``, ``y``, constraints and
-``subtour_cuts``, so every subtour-cut engine solves it unchanged), with:
+``subtour_cuts``, so every subtour-cut engine solves it unchanged), with ``cached[f]``
+binary (file ``f`` is on board) and ``capacity_limit``: ``sum_f size_f cached[f] <=
+capacity``. The reward ``sum_{i visited} sum_{f cached} w_if`` (``w_if = demand_i P[i, f]``)
+is linearised in one of two forms, both exact at integer points:
 
-* ``cached[f]`` binary: file ``f`` is on board;
-* ``capacity_limit``: ``sum_f size_f cached[f] <= capacity``;
-* ``served[i, f]`` in [0, 1], for the pairs with ``w_if = demand_i P[i, f] > 0`` at locations
-  some tour can reach, with ``served[i, f] <= y[i]`` and ``served[i, f] <= cached[f]``;
-* objective ``reward``: maximise ``sum w_if served[i, f]`` (the UTD ``objective`` is kept but
-  deactivated).
+``rewards="location"`` (default)
+    ``reward_at[i]`` in ``[0, rho_i]`` per location some tour can reach, where ``rho_i`` is
+    the best reward any cache earns at ``i`` (an exact knapsack), with
+    ``reward_visit[i]``: ``reward_at[i] <= rho_i y[i]`` and ``reward_cache[i]``:
+    ``reward_at[i] <= sum_f w_if cached[f]``; objective ``reward = sum reward_at[i]``.
+    ``n + F`` columns. Its relaxation is weaker than the pair form's until the engine adds
+    the reward cuts of :mod:`cachetraj.caching.separation` (the branch-and-cut engine
+    separates them at every LP point, which gives it the pair form's bound).
+``rewards="pairs"``
+    ``served[i, f]`` in [0, 1] for the pairs with ``w_if > 0`` at reachable locations, with
+    ``served[i, f] <= y[i]``, ``served[i, f] <= cached[f]`` and ``served_capacity[i]``:
+    ``sum_f size_f served[i, f] <= capacity * y[i]``; objective ``reward = sum w_if
+    served[i, f]``. ``n F`` columns and twice as many rows: the form of the first
+    releases, kept for comparison.
 
-Valid inequalities tighten the relaxation: ``served_capacity[i]``:
-``sum_f size_f served[i, f] <= capacity * y[i]`` (the files served at ``i`` are on board, and
-none is served unless ``i`` is visited).
-
-``served`` may be continuous: its objective coefficient is positive and it is bounded only by
-``y[i]`` and ``cached[f]``, so at an optimum ``served = min(y[i], cached[f])``, which is 0 or 1
-once ``y`` and ``cached`` are integral. Start and end are always visited (their ``y`` is fixed
-at 1), so their reward counts, as their score does in UTD; they need no ``served <= y`` row.
+``served`` and ``reward_at`` may be continuous: their objective coefficients are positive
+and they are bounded above only, so at an optimum they equal the reward the integral ``y``
+and ``cached`` give. Start and end are always visited (their ``y`` is fixed at 1), so their
+reward counts, as their score does in UTD. The UTD ``objective`` is kept but deactivated.
 """
 
 from __future__ import annotations
+
+from typing import Literal
 
 import numpy as np
 import pyomo.environ as pyo
 
 from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.knapsack import best_cache
 from cachetraj.errors import InputError
 from cachetraj.instance import Instance
 from cachetraj.models import build_utd_model
+
+#: Reward linearisations of :func:`build_caching_model`.
+REWARD_FORMS = ("location", "pairs")
 
 
 def check_alignment(instance: Instance, catalogue: Catalogue) -> None:
@@ -41,27 +54,36 @@ def check_alignment(instance: Instance, catalogue: Catalogue) -> None:
         )
 
 
-def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.ConcreteModel:
+def build_caching_model(
+    instance: Instance,
+    catalogue: Catalogue,
+    *,
+    rewards: Literal["location", "pairs"] = "location",
+) -> pyo.ConcreteModel:
     """Build the joint model of ``instance`` and ``catalogue`` (see the module docstring).
+
+    Parameters
+    ----------
+    instance, catalogue
+        The problem; the catalogue's locations are the instance's.
+    rewards
+        ``location`` (per-location reward variables, the engines' default) or ``pairs``
+        (per location-and-file variables).
 
     Returns
     -------
     pyomo.environ.ConcreteModel
         The UTD model's components plus ``F`` (file indices), ``cached``, ``capacity_limit``
-        (absent if every size is 0), ``SERVED`` (pairs), ``served``, ``served_visit``,
-        ``served_cache``, ``served_capacity`` and the active objective ``reward``; plain
-        attribute ``catalogue``.
+        (absent if every size is 0), the reward form's components and the active objective
+        ``reward``; plain attributes ``catalogue`` and ``rewards``.
     """
+    if rewards not in REWARD_FORMS:
+        choices = ", ".join(REWARD_FORMS)
+        raise InputError(f"unknown reward form {rewards!r}; choose {choices}", field="rewards")
     check_alignment(instance, catalogue)
     m = build_utd_model(instance)
     m.catalogue = catalogue
-    weights = catalogue.weights
-    fixed_visit = {instance.start, instance.end}
-    pairs = [
-        (int(i), int(f))
-        for i, f in np.argwhere(weights > 0)
-        if not (m.y[int(i)].fixed and m.y[int(i)].value == 0)
-    ]
+    m.rewards = rewards
     m.F = pyo.Set(initialize=range(catalogue.n_files), ordered=True)
     m.cached = pyo.Var(m.F, domain=pyo.Binary)
     sized = [f for f in m.F if catalogue.sizes[f] > 0]
@@ -69,6 +91,48 @@ def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.Concret
         m.capacity_limit = pyo.Constraint(
             expr=sum(float(catalogue.sizes[f]) * m.cached[f] for f in sized) <= catalogue.capacity
         )
+    rows, cols, weights = catalogue.nonzero_weights()
+    live = np.array([not (m.y[int(i)].fixed and m.y[int(i)].value == 0) for i in rows], bool)
+    rows, cols, weights = rows[live], cols[live], weights[live]
+    if rewards == "location":
+        _location_rewards(m, catalogue, rows, cols, weights)
+    else:
+        _pair_rewards(m, catalogue, rows, cols, weights)
+    m.objective.deactivate()
+    return m
+
+
+def _location_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:
+    fixed_visit = {m.start, m.end}
+    locations = sorted(set(rows.tolist()))
+    files_at = {i: (cols[rows == i], weights[rows == i]) for i in locations}
+    best = {}
+    for i in locations:
+        files, w = files_at[i]
+        chosen = best_cache(w, catalogue.sizes[files], catalogue.capacity)
+        best[i] = float(w[chosen].sum())
+    m.L = pyo.Set(initialize=locations, ordered=True)
+    m.reward_at = pyo.Var(m.L, bounds=lambda m, i: (0.0, best[i]))
+    m.reward_visit = pyo.Constraint(
+        m.L,
+        rule=lambda m, i: (
+            pyo.Constraint.Skip if i in fixed_visit else m.reward_at[i] <= best[i] * m.y[i]
+        ),
+    )
+
+    def cache_rule(m, i):
+        files, w = files_at[i]
+        expr = sum(float(v) * m.cached[int(f)] for f, v in zip(files, w, strict=True))
+        return m.reward_at[i] <= expr
+
+    m.reward_cache = pyo.Constraint(m.L, rule=cache_rule)
+    m.reward = pyo.Objective(expr=sum(m.reward_at[i] for i in m.L), sense=pyo.maximize)
+
+
+def _pair_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:
+    fixed_visit = {m.start, m.end}
+    pairs = list(zip(rows.tolist(), cols.tolist(), strict=True))
+    weight = dict(zip(pairs, weights.tolist(), strict=True))
     m.SERVED = pyo.Set(initialize=pairs, dimen=2, ordered=True)
     m.served = pyo.Var(m.SERVED, bounds=(0.0, 1.0))
     m.served_visit = pyo.Constraint(
@@ -88,8 +152,25 @@ def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.Concret
         return load <= catalogue.capacity * m.y[i]
 
     m.served_capacity = pyo.Constraint(sorted(by_location), rule=served_capacity_rule)
-    m.objective.deactivate()
     m.reward = pyo.Objective(
-        expr=sum(float(weights[i, f]) * m.served[i, f] for i, f in pairs), sense=pyo.maximize
+        expr=sum(weight[i, f] * m.served[i, f] for i, f in pairs), sense=pyo.maximize
     )
-    return m
+
+
+def start_values(
+    model: pyo.ConcreteModel, tour: list[int], cache: list[int]
+) -> list[tuple[pyo.Var, float]]:
+    """Values of the cache and reward variables for ``tour`` with ``cache`` (file indices),
+    to complete a MIP start of the tour."""
+    visited, on_board = set(tour), set(cache)
+    values = [(model.cached[f], float(f in on_board)) for f in model.F]
+    if model.rewards == "pairs":
+        for i, f in model.SERVED:
+            values.append((model.served[i, f], float(i in visited and f in on_board)))
+    else:
+        rewards = model.catalogue.location_rewards(sorted(on_board))
+        for i in model.L:
+            # clipped: the same sum in another order may pass rho_i by round-off
+            value = min(float(rewards[i]), model.reward_at[i].ub) if i in visited else 0.0
+            values.append((model.reward_at[i], value))
+    return values

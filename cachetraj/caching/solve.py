@@ -36,7 +36,8 @@ from cachetraj.caching.heuristics import (
     greedy_baseline,
     most_popular,
 )
-from cachetraj.caching.model import build_caching_model, check_alignment
+from cachetraj.caching.model import build_caching_model, check_alignment, start_values
+from cachetraj.caching.separation import RewardSeparator
 from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import reachable
@@ -98,6 +99,7 @@ def solve_exact(
     engine: str = "scip",
     warm_start: bool = True,
     start_tour_method: str | None = None,
+    rewards: str = "location",
     log: bool = False,
 ) -> Result:
     """Optimal tour and cache of the joint model (see the module docstring).
@@ -118,6 +120,10 @@ def solve_exact(
         of ``time_limit`` in all).
     start_tour_method
         UTD method of that heuristic's tours (default: its own default, the best heuristic).
+    rewards
+        Reward form of the joint model (:func:`~cachetraj.caching.model.build_caching_model`):
+        ``location`` (reward cuts separated by ``scip``; the default) or ``pairs`` (the
+        form of the first releases).
     log
         Print the solver's log (and, for ``highs-loop``, a line per round).
 
@@ -149,7 +155,7 @@ def solve_exact(
             tour_time_limit=0.1,
         )
         incumbent.offer([instance.index(location) for location in start.tour])
-    model = build_caching_model(instance, catalogue)
+    model = build_caching_model(instance, catalogue, rewards=rewards)
     stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
     status, bound, engine_stats = _solve_model(
         engine,
@@ -212,7 +218,12 @@ def _solve_model(
 def _scip(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
     from cachetraj.solvers.branch_and_cut import solve_model
 
-    return solve_model, {"start_tour": incumbent.tour if warm_start else None}
+    options: dict[str, Any] = {"start_tour": incumbent.tour if warm_start else None}
+    if warm_start:
+        options["start_values"] = start_values(model, incumbent.tour, incumbent.cache)
+    if model.rewards == "location":
+        options["separators"] = [RewardSeparator(model)]
+    return solve_model, options
 
 
 def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
@@ -227,18 +238,14 @@ def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: boo
     def reward(tour: Sequence[int]) -> float:
         return catalogue.reward(tour, cache_of(frozenset(tour)))
 
-    def start_values(tour: Sequence[int]) -> list[tuple[Any, float]]:
+    def completion(tour: Sequence[int]) -> list[tuple[Any, float]]:
         """The MIP start's cache: the tour's best."""
-        visited, on_board = set(tour), set(cache_of(frozenset(tour)))
-        values = [(model.cached[f], float(f in on_board)) for f in model.F]
-        for i, f in model.SERVED:
-            values.append((model.served[i, f], float(i in visited and f in on_board)))
-        return values
+        return start_values(model, tour, cache_of(frozenset(tour)))
 
     return solve_model_by_cuts, {
         "start_tour": incumbent.tour,
         "objective_of": reward,
-        "start_values": start_values,
+        "start_values": completion,
         "bound": _trivial_bound(model),
         "cuts_per_subtour": "all",
         "warm_start": warm_start,

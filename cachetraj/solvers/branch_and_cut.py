@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Iterable, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import pyomo.environ as pyo
-from pyscipopt import SCIP_RESULT, Conshdlr
+from pyscipopt import SCIP_RESULT, Conshdlr, Sepa
 
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import build_utd_model, reachable, tour_from_values
@@ -237,6 +237,73 @@ class SubtourHandler(Conshdlr):
             self.model.addVarLocksType(var, locktype, locks, locks)
 
 
+class RowSeparator(Protocol):
+    """Valid inequalities of a model, separated at LP points (strengthening only: the model
+    must be exact without them).
+
+    ``variables`` are the Pyomo variables the rows use (fixed ones allowed);
+    ``separate(values)`` takes their values at an LP point and returns violated rows
+    ``(positions, coefficients, rhs)`` meaning ``sum coefficients * variables[positions] <=
+    rhs``.
+    """
+
+    variables: list
+
+    def separate(
+        self, values: np.ndarray
+    ) -> Iterable[tuple[Sequence[int], Sequence[float], float]]:
+        """Violated rows at ``values``."""
+        ...
+
+
+class _SeparatorPlugin(Sepa):
+    """A :class:`RowSeparator` as a SCIP separator: rows enter as global, removable cuts."""
+
+    def __init__(self, separator: RowSeparator, translation: Translation):
+        self.separator = separator
+        self.scip_vars = [translation.scip_var(var) for var in separator.variables]
+        self.fixed = np.array(
+            [
+                pyo.value(var) if s is None else np.nan
+                for var, s in zip(separator.variables, self.scip_vars, strict=True)
+            ]
+        )
+        self.free = np.flatnonzero(np.isnan(self.fixed))
+        self.stats = {"rows": 0, "calls": 0}
+        self._transformed: list = []
+        self._run = -1
+
+    def sepaexeclp(self):
+        if self._run != self.model.getNRuns():  # a restart makes new transformed variables
+            get = self.model.getTransformedVar
+            self._transformed = [None if s is None else get(s) for s in self.scip_vars]
+            self._run = self.model.getNRuns()
+        values = self.fixed.copy()
+        values[self.free] = [self._transformed[k].getLPSol() for k in self.free.tolist()]
+        self.stats["calls"] += 1
+        found = 0
+        for positions, coefficients, rhs in self.separator.separate(values):
+            constant, terms = 0.0, []
+            for k, coef in zip(positions, coefficients, strict=True):
+                var = self._transformed[k]
+                if var is None:
+                    constant += coef * self.fixed[k]
+                else:
+                    terms.append((var, coef))
+            row = self.model.createEmptyRowSepa(
+                self, "model_cut", lhs=None, rhs=rhs - constant, local=False, removable=True
+            )
+            self.model.cacheRowExtensions(row)
+            for var, coef in terms:
+                self.model.addVarToRow(row, var, coef)
+            self.model.flushRowExtensions(row)
+            self.model.addCut(row)
+            self.model.releaseRow(row)
+            found += 1
+        self.stats["rows"] += found
+        return {"result": SCIP_RESULT.SEPARATED if found else SCIP_RESULT.DIDNOTFIND}
+
+
 def _split(variables: list, translation: Translation) -> tuple[np.ndarray, list[int], list]:
     """Values of the fixed variables (0 at the free ones), positions and SCIP variables of the
     free ones."""
@@ -286,6 +353,8 @@ def solve_model(
     flow_depth: int | None = 0,
     restart: bool = True,
     visits_first: bool = True,
+    separators: Sequence[RowSeparator] = (),
+    start_values: Iterable[tuple[Any, float]] = (),
     verbose: bool = False,
 ) -> dict[str, Any]:
     """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
@@ -318,6 +387,12 @@ def solve_model(
         Let SCIP restart once after the root (see :func:`_set_parameters`).
     visits_first
         Branch on visit variables ``y`` before arc variables.
+    separators
+        Valid inequalities of the model's own, separated at every LP point
+        (:class:`RowSeparator`).
+    start_values
+        ``(variable, value)`` pairs of variables other than ``x`` and ``y`` that complete
+        ``start_tour`` (e.g. the caching model's cache for it).
     verbose
         Show SCIP's log.
 
@@ -355,11 +430,25 @@ def solve_model(
     if visits_first:
         for var in handler.visit_vars:
             scip.chgVarBranchPriority(var, 10)
+    plugins = []
+    for k, separator in enumerate(separators):
+        plugin = _SeparatorPlugin(separator, translation)
+        scip.includeSepa(
+            plugin,
+            f"model_rows_{k}",
+            "the model's own valid inequalities",
+            priority=900,
+            freq=1,
+            maxbounddist=1.0,
+        )
+        plugins.append(plugin)
     _set_parameters(scip, translation, time_limit, seed, restart=restart)
     if start_tour is not None:
-        _add_start(model, translation, start_tour)
+        _add_start(model, translation, start_tour, start_values)
     scip.optimize()
     stats.update(handler.stats)
+    for plugin in plugins:
+        stats["model_cuts"] = stats.get("model_cuts", 0) + plugin.stats["rows"]
     stats.update(
         nodes=scip.getNNodes(),
         lp_iterations=scip.getNLPIterations(),
@@ -436,7 +525,12 @@ def _set_parameters(
         scip.setRealParam("limits/time", max(0.0, time_limit))
 
 
-def _add_start(model: pyo.ConcreteModel, translation: Translation, tour: Sequence[int]) -> None:
+def _add_start(
+    model: pyo.ConcreteModel,
+    translation: Translation,
+    tour: Sequence[int],
+    others: Iterable[tuple[Any, float]] = (),
+) -> None:
     used = set(zip(tour, tour[1:], strict=False))
     if not used <= set(model.A):
         return  # the tour uses a pruned arc: it cannot be feasible, give SCIP nothing
@@ -451,6 +545,10 @@ def _add_start(model: pyo.ConcreteModel, translation: Translation, tour: Sequenc
         var = translation.scip_var(model.y[k])
         if var is not None:
             values.append((var, 1.0 if k in visited else 0.0))
+    for pyomo_var, value in others:
+        var = translation.scip_var(pyomo_var)
+        if var is not None:
+            values.append((var, value))
     complete = len(values) == len(translation.variables)
     solution = scip.createSol() if complete else scip.createPartialSol()
     for var, value in values:
