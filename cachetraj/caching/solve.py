@@ -1,11 +1,13 @@
 """Solving the joint tour-and-cache problem: one entry point, exact and heuristic methods.
 
-``exact`` solves :func:`~cachetraj.caching.model.build_caching_model` with one of the
-project's subtour-cut engines, unchanged:
+``exact`` solves :func:`~cachetraj.caching.model.build_caching_model` (location form by
+default; ``rewards="pairs"`` for the pair form) with one of the project's subtour-cut
+engines:
 
 ``scip`` (default)
     Branch-and-cut, :func:`cachetraj.solvers.branch_and_cut.solve_model`: subtour cuts
-    separated at fractional points in every node.
+    separated at fractional points in every node, and the location form's reward cuts
+    (:mod:`cachetraj.caching.separation`) at every LP point.
 ``highs-loop``
     The paper's loop on HiGHS, :func:`cachetraj.solvers.highs_loop.solve_model_by_cuts` (the
     UTD method's loop, with a cut per node of each subtour): solve, cut the integer
@@ -15,7 +17,7 @@ project's subtour-cut engines, unchanged:
 
 Both give every tour they meet to the incumbent, which carries the best cache for it (an
 exact knapsack), and report the least proven upper bound; on the time limit the best pair,
-the bound and the gap are returned, as for UTD. The alternating heuristic provides the first
+the bound and the gap are returned, as for UTD. The ``joint`` heuristic provides the first
 incumbent and the solver's start.
 """
 
@@ -37,6 +39,7 @@ from cachetraj.caching.heuristics import (
     most_popular,
 )
 from cachetraj.caching.model import build_caching_model, check_alignment, start_values
+from cachetraj.caching.search import joint
 from cachetraj.caching.separation import RewardSeparator
 from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.instance import BUDGET_TOL, Instance
@@ -45,6 +48,8 @@ from cachetraj.result import Result
 
 #: Relative reward-to-bound distance accepted as a proof of optimality.
 PROVEN = 1e-6
+#: Seconds of the ``joint`` heuristic that gives the exact solve its first incumbent.
+START_TIME = 1.0
 
 
 def solve_caching(
@@ -66,9 +71,11 @@ def solve_caching(
     catalogue
         Files, capacity, demand and popularity, rows in the instance's location order.
     method
-        ``exact`` (the joint model, lazy subtour cuts on HiGHS), ``alternating`` (tour/cache
-        alternation), ``most-popular`` (baseline: globally most popular files, then the tour),
-        ``greedy`` (the most-popular cache with the paper's greedy tour).
+        ``exact`` (the joint model by branch-and-cut, engine ``scip`` by default),
+        ``joint`` (iterated cache perturbation with compiled tour search, the best
+        heuristic), ``alternating`` (tour/cache alternation), ``most-popular`` (baseline:
+        globally most popular files, then the tour), ``greedy`` (the most-popular cache
+        with the paper's greedy tour).
     time_limit
         Wall-clock seconds for the whole solve; ``None``: no limit.
     seed
@@ -116,10 +123,11 @@ def solve_exact(
         ``scip`` (branch-and-cut, :func:`cachetraj.solvers.branch_and_cut.solve_model`) or
         ``highs-loop`` (the paper's solve-and-cut loop on HiGHS).
     warm_start
-        Start from the alternating heuristic's pair (0.1 s per tour search, at most a tenth
-        of ``time_limit`` in all).
+        Start from the ``joint`` heuristic's pair (:data:`START_TIME` seconds, at most a
+        tenth of ``time_limit``).
     start_tour_method
-        UTD method of that heuristic's tours (default: its own default, the best heuristic).
+        Start from the ``alternating`` heuristic with this UTD method's tours instead (e.g.
+        ``greedy``, deterministic and quick on tiny instances).
     rewards
         Reward form of the joint model (:func:`~cachetraj.caching.model.build_caching_model`):
         ``location`` (reward cuts separated by ``scip``; the default) or ``pairs`` (the
@@ -145,15 +153,18 @@ def solve_exact(
 
     incumbent = _Incumbent(instance, catalogue, first)
     if warm_start:
-        share = None if time_limit is None else 0.1 * time_limit
-        start = alternating(
-            instance,
-            catalogue,
-            time_limit=share,
-            seed=seed,
-            tour_method=start_tour_method,
-            tour_time_limit=0.1,
-        )
+        share = START_TIME if time_limit is None else min(START_TIME, 0.1 * time_limit)
+        if start_tour_method is None:
+            start = joint(instance, catalogue, time_limit=share, seed=seed)
+        else:
+            start = alternating(
+                instance,
+                catalogue,
+                time_limit=share,
+                seed=seed,
+                tour_method=start_tour_method,
+                tour_time_limit=0.1,
+            )
         incumbent.offer([instance.index(location) for location in start.tour])
     model = build_caching_model(instance, catalogue, rewards=rewards)
     stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
@@ -283,6 +294,7 @@ ENGINES = {"scip": _scip, "highs-loop": _highs_loop}
 CACHING_METHODS = {
     "exact": solve_exact,
     "alternating": alternating,
+    "joint": joint,
     "most-popular": most_popular,
     "greedy": greedy_baseline,
 }

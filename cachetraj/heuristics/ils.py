@@ -19,6 +19,7 @@ that depends on the seed alone.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Hashable, Sequence
 
@@ -271,3 +272,16 @@ def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.
     except TourError as error:
         raise InputError(f"the initial tour is not feasible: {error}", field="initial") from None
     return np.array([instance.index(location) for location in initial])
+
+
+@functools.cache
+def warm_up() -> float:
+    """Load (or compile) the search's machine code; seconds it took, the first time per
+    process (0 after). Callers with a time limit call it before their clock starts."""
+    began = time.perf_counter()
+    # enough locations, and a budget tight enough, that every move and repair runs
+    angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+    coords = np.column_stack([np.cos(angles), np.sin(angles)]) * np.linspace(0.2, 1.0, 16)[:, None]
+    tiny = Instance.from_coordinates(coords, np.linspace(1.0, 2.0, 16), budget=3.0)
+    heuristic(tiny, max_iterations=50, seed=0)
+    return time.perf_counter() - began

@@ -31,15 +31,26 @@ class TourData:
 
     @classmethod
     def of(cls, times: np.ndarray, scores: np.ndarray, budget: float) -> TourData:
-        """Wrap a matrix (as contiguous floats), noting whether it is symmetric."""
-        times = np.ascontiguousarray(times, dtype=np.float64)
-        scores = np.ascontiguousarray(scores, dtype=np.float64)
+        """Wrap a matrix (as contiguous floats), noting whether it is symmetric.
+
+        Both arrays are handed on read-only (an instance's are): numba compiles one machine
+        code per array type, and a writable one would compile a second search.
+        """
+        times, scores = (_read_only(values) for values in (times, scores))
         symmetric = bool(np.allclose(times, times.T, rtol=0, atol=1e-12))
         return cls(times, scores, float(budget), symmetric, nearest(times))
 
     def problem(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """``(times, near, scores, symmetric)``: what the compiled search is handed."""
         return self.times, self.near, self.scores, self.symmetric
+
+
+def _read_only(values: np.ndarray) -> np.ndarray:
+    array = np.ascontiguousarray(values, dtype=np.float64)
+    if array.flags.writeable:
+        array = array.copy()
+        array.setflags(write=False)
+    return array
 
 
 #: Length of the neighbour lists that 2-opt tries its moves along.

@@ -1,0 +1,140 @@
+"""``joint``: iterated search over caches, each tour planned by the compiled UTD search.
+
+The current pair ``(tour, cache)`` is perturbed on the cache side: the locations the cache
+is chosen for are the tour's, with a random share of them dropped and some unvisited ones
+that some tour can reach added (more of both the longer no new best has been found); the
+cache is the exact knapsack for those locations. The tour is then re-planned for the
+rewards of that cache by a short run of the iterated local search
+(:func:`cachetraj.heuristics.ils.search`) that starts from the current tour, and the cache
+re-chosen for the new tour (exact knapsack), once more re-planning the tour if the cache
+changed. A pair replaces the current one if its reward is within :data:`ACCEPT` of the
+best (record-to-record travel); after :data:`RESTART_AFTER` rounds without a new best the
+search returns to the best pair.
+
+Starts: the tour planned as if every file were on board, with its best cache, and the
+most-popular cache with its tour (so the result is never below the ``most-popular``
+baseline run with the same tour search). Every reward is computed exactly
+(:meth:`Catalogue.reward`); the result's pair passes the checker.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.heuristics import cache_for_tour, caching_result, popular_cache
+from cachetraj.caching.model import check_alignment
+from cachetraj.heuristics.greedy import shortest_start
+from cachetraj.heuristics.ils import search, warm_up
+from cachetraj.heuristics.tour_ops import TourData
+from cachetraj.instance import Instance
+from cachetraj.models.utd import reachable
+from cachetraj.result import Result
+
+#: Time limit when none is given.
+DEFAULT_TIME_LIMIT = 1.0
+#: Record-to-record acceptance on the reward.
+ACCEPT = 0.99
+#: Rounds without a new best before the search returns to the best pair.
+RESTART_AFTER = 30
+
+
+def joint(
+    instance: Instance,
+    catalogue: Catalogue,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    tour_iterations: int = 60,
+    max_rounds: int | None = None,
+) -> Result:
+    """Tour and cache by iterated cache perturbation and tour search (module docstring).
+
+    Parameters
+    ----------
+    instance, catalogue
+        The problem.
+    time_limit
+        Wall-clock seconds of the search (loading the compiled code is not counted; it is
+        reported as ``stats["load_s"]``). ``None``: :data:`DEFAULT_TIME_LIMIT`, or no limit
+        if ``max_rounds`` is given.
+    seed
+        Seed of every random choice: the same seed and ``max_rounds`` give the same pair.
+    tour_iterations
+        Iterations of the local search per tour re-plan.
+    max_rounds
+        Rounds of perturbation (``None``: until the time limit).
+
+    Returns
+    -------
+    Result
+        Status ``feasible`` (no bound) or ``infeasible``; ``stats``: rounds, best_round,
+        load_s.
+    """
+    load_s = warm_up()
+    began = time.perf_counter()
+    check_alignment(instance, catalogue)
+    if time_limit is None and max_rounds is None:
+        time_limit = DEFAULT_TIME_LIMIT
+    deadline = np.inf if time_limit is None else began + time_limit
+    first = shortest_start(instance)
+    if first is None:
+        return Result.infeasible("joint", runtime_s=time.perf_counter() - began)
+    rng = np.random.default_rng(seed)
+    times, budget = instance.times, instance.budget
+    fixed = {instance.start, instance.end}
+    optional = np.array([i for i in np.flatnonzero(reachable(instance)) if i not in fixed])
+
+    def plan(cache: list[int], tour: np.ndarray) -> np.ndarray:
+        data = TourData.of(times, catalogue.location_rewards(cache), budget)
+        return search(data, tour, rng, deadline, tour_iterations)[0]
+
+    def pair(tour: np.ndarray) -> tuple[np.ndarray, list[int], float]:
+        cache = cache_for_tour(catalogue, tour.tolist())
+        return tour, cache, catalogue.reward(tour.tolist(), cache)
+
+    start = np.array(first)
+    everything = list(range(catalogue.n_files))
+    popular = popular_cache(catalogue)
+    popular_tour = plan(popular, start)
+    candidates = [
+        pair(plan(everything, start)),
+        pair(popular_tour),
+        (popular_tour, popular, catalogue.reward(popular_tour.tolist(), popular)),
+    ]
+    best = max(candidates, key=lambda c: c[2])
+    current = best
+    rounds = best_round = stale = 0
+    while time.perf_counter() < deadline and (max_rounds is None or rounds < max_rounds):
+        rounds += 1
+        stale += 1
+        tour = current[0]
+        strength = min(1.0, 0.1 + stale / RESTART_AFTER)
+        on_tour = np.unique(tour)
+        keep = on_tour[rng.random(len(on_tour)) >= 0.3 * strength]
+        outside = np.setdiff1d(optional, on_tour)
+        extra = outside[
+            rng.random(len(outside)) < 0.3 * strength * len(on_tour) / max(1, len(outside))
+        ]
+        cache = cache_for_tour(catalogue, np.concatenate([keep, extra]).tolist())
+        tour, cache_again, reward = pair(plan(cache, tour))
+        if cache_again != cache:
+            tour, cache_again, reward = pair(plan(cache_again, tour))
+        if reward > best[2] * (1 + 1e-12):
+            best, best_round, stale = (tour, cache_again, reward), rounds, 0
+        if reward >= ACCEPT * best[2]:
+            current = (tour, cache_again, reward)
+        if stale and stale % RESTART_AFTER == 0:
+            current = best
+    return caching_result(
+        instance,
+        catalogue,
+        best[0].tolist(),
+        best[1],
+        method="joint",
+        status="feasible",
+        began=began,
+        stats={"rounds": rounds, "best_round": best_round, "load_s": load_s},
+    )
