@@ -4,14 +4,30 @@ A UAV carrying the cache ``C`` that visits location ``i`` earns ``demand_i * sum
 P[i, f]``: the users' request rate times the share of their requests the cache can serve.
 Rows of ``P`` follow the instance's location order; a row may sum to less than 1 (requests for
 files outside the catalogue are never served).
+
+Storage
+-------
+``P`` is kept as it is given: a dense array, or a ``scipy.sparse`` matrix or array, which is
+stored as a read-only canonical CSR array (``scipy.sparse.csr_array``: sorted column
+indices, no duplicates; explicit zeros are kept but never matter). Every method
+(:attr:`Catalogue.weights`, :meth:`~Catalogue.location_rewards`,
+:meth:`~Catalogue.file_values`, :meth:`~Catalogue.reward`, :meth:`~Catalogue.nonzero_weights`)
+and the validation work on both without densifying, and give the same numbers (up to float
+round-off in the order of summation). Who stores sparse: :func:`cachetraj.caching.io.
+read_popularity` above :data:`~cachetraj.caching.io.SPARSE_CELLS` cells, and
+:func:`cachetraj.caching.zipf.zipf_catalogue` when a location requests only some files
+(``requests=``); a 10 000 x 100 000 catalogue with 200 requests per location then takes
+about 25 MB instead of 8 GB.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import sys
 from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -41,7 +57,8 @@ class Catalogue:
         Location ids, in the order of the instance the catalogue belongs to.
     popularity
         ``P[i, f]``: probability that a request at location ``i`` asks for file ``f``; shape
-        ``(n_locations, n_files)``, entries in [0, 1], row sums at most 1.
+        ``(n_locations, n_files)``, entries in [0, 1], row sums at most 1. A dense array, or
+        a ``scipy.sparse`` matrix (stored as a read-only CSR array; see the module notes).
     demand
         Request rate ``demand_i`` of each location (>= 0), in instance order.
     source
@@ -52,7 +69,7 @@ class Catalogue:
     sizes: np.ndarray
     capacity: float
     locations: tuple[Hashable, ...]
-    popularity: np.ndarray
+    popularity: Any
     demand: np.ndarray
     source: str | None = None
     _index: dict = field(init=False, repr=False, compare=False)
@@ -92,32 +109,11 @@ class Catalogue:
                 source=src,
                 field="demand",
             )
-        popularity = _finite_array(self.popularity, "probability", src)
-        if popularity.shape != (len(demand), len(files)):
-            raise InputError(
-                f"popularity has shape {popularity.shape}, expected "
-                f"({len(demand)} locations, {len(files)} files)",
-                source=src,
-                field="probability",
-            )
-        outside = (popularity < 0) | (popularity > 1)
-        if outside.any():
-            i, f = (int(v) for v in np.argwhere(outside)[0])
-            raise InputError(
-                f"probability {popularity[i, f]:g} of file {files[f]!r} at location "
-                f"{locations[i]!r} is outside [0, 1]",
-                source=src,
-                field="probability",
-            )
-        sums = popularity.sum(axis=1)
-        if (sums > 1 + ROW_SUM_TOL).any():
-            i = int(np.argmax(sums > 1 + ROW_SUM_TOL))
-            raise InputError(
-                f"probabilities at location {locations[i]!r} sum to {sums[i]:.9g}, above 1",
-                source=src,
-                field="probability",
-            )
-        for array in (sizes, popularity, demand):
+        if _is_sparse(self.popularity):
+            popularity = _sparse_popularity(self.popularity, files, locations, src)
+        else:
+            popularity = _dense_popularity(self.popularity, files, locations, src)
+        for array in (sizes, demand):
             array.setflags(write=False)
         object.__setattr__(self, "files", files)
         object.__setattr__(self, "sizes", sizes)
@@ -142,13 +138,44 @@ class Catalogue:
         """Size of the whole catalogue."""
         return float(self.sizes.sum())
 
+    @property
+    def is_sparse(self) -> bool:
+        """Whether the popularity is stored sparse (a CSR array)."""
+        return not isinstance(self.popularity, np.ndarray)
+
     @functools.cached_property
-    def weights(self) -> np.ndarray:
-        """``demand_i * P[i, f]``: the reward of file ``f`` at location ``i`` (read-only)."""
+    def weights(self):
+        """``demand_i * P[i, f]``: the reward of file ``f`` at location ``i`` (read-only).
+
+        Dense or CSR, as the popularity is stored.
+        """
         # computed once: every reward and file value of the heuristics and solvers reads it
+        if self.is_sparse:
+            p = self.popularity
+            rows = np.repeat(np.arange(self.n_locations), np.diff(p.indptr))
+            weights = _csr(self.demand[rows] * p.data, p.indices, p.indptr, p.shape)
+            _freeze(weights)
+            return weights
         weights = self.demand[:, None] * self.popularity
         weights.setflags(write=False)
         return weights
+
+    def nonzero_weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(rows, cols, values)`` of the positive weights, row by row, columns ascending.
+
+        What a model builder enumerates instead of scanning a dense matrix.
+        """
+        weights = self.weights
+        if self.is_sparse:
+            rows = np.repeat(np.arange(self.n_locations), np.diff(weights.indptr))
+            keep = weights.data > 0
+            return rows[keep], weights.indices[keep].astype(np.int64), weights.data[keep]
+        rows, cols = np.nonzero(weights > 0)
+        return rows, cols, weights[rows, cols]
+
+    def file_mass(self) -> np.ndarray:
+        """``sum_i demand_i P[i, f]`` of each file: its request mass over all locations."""
+        return np.asarray(self.weights.sum(axis=0), dtype=float).ravel()
 
     def with_capacity(self, capacity: float) -> Catalogue:
         """The same catalogue with another capacity."""
@@ -167,11 +194,17 @@ class Catalogue:
 
     def location_rewards(self, cache: Sequence[int]) -> np.ndarray:
         """Reward of each location for the cache given as file indices."""
+        if self.is_sparse:
+            on_board = np.bincount(np.asarray(list(cache), dtype=np.int64), minlength=self.n_files)
+            return self.weights @ on_board.astype(float)
         return self.weights[:, list(cache)].sum(axis=1)
 
     def file_values(self, visited: Sequence[int]) -> np.ndarray:
         """Value of each file for a tour visiting the given location indices (once each)."""
-        return self.weights[sorted(set(int(i) for i in visited))].sum(axis=0)
+        rows = sorted(set(int(i) for i in visited))
+        if self.is_sparse:
+            return np.asarray(self.weights[rows].sum(axis=0), dtype=float).ravel()
+        return self.weights[rows].sum(axis=0)
 
     def reward(self, visited: Sequence[int], cache: Sequence[int]) -> float:
         """Total reward of visiting the given location indices with the given cache."""
@@ -180,6 +213,85 @@ class Catalogue:
     def fits(self, cache: Sequence[int]) -> bool:
         """Whether a cache (file indices) fits in the capacity."""
         return float(self.sizes[list(cache)].sum()) <= self.capacity + CAPACITY_TOL
+
+
+def _is_sparse(values) -> bool:
+    # scipy.sparse is imported by whoever built a sparse matrix, never here for dense data
+    sparse = sys.modules.get("scipy.sparse")
+    return sparse is not None and bool(sparse.issparse(values))
+
+
+def _csr(data, indices, indptr, shape):
+    from scipy.sparse import csr_array
+
+    return csr_array((data, indices, indptr), shape=shape)
+
+
+def _freeze(matrix) -> None:
+    for array in (matrix.data, matrix.indices, matrix.indptr):
+        array.setflags(write=False)
+
+
+def _dense_popularity(values, files: tuple, locations: tuple, src: str | None) -> np.ndarray:
+    popularity = _finite_array(values, "probability", src)
+    _check_shape(popularity.shape, files, locations, src)
+    outside = (popularity < 0) | (popularity > 1)
+    if outside.any():
+        i, f = (int(v) for v in np.argwhere(outside)[0])
+        _outside(popularity[i, f], files[f], locations[i], src)
+    _check_row_sums(popularity.sum(axis=1), locations, src)
+    popularity.setflags(write=False)
+    return popularity
+
+
+def _sparse_popularity(values, files: tuple, locations: tuple, src: str | None):
+    """A canonical read-only float CSR array, validated as the dense matrix is."""
+    from scipy.sparse import csr_array
+
+    _check_shape(values.shape, files, locations, src)
+    try:
+        matrix = csr_array(values, dtype=float, copy=True)
+    except (TypeError, ValueError):
+        raise InputError("must hold numbers", source=src, field="probability") from None
+    matrix.sum_duplicates()  # sorts the column indices too: row-major order below
+    if not np.isfinite(matrix.data).all():
+        raise InputError("must hold finite numbers", source=src, field="probability")
+    outside = (matrix.data < 0) | (matrix.data > 1)
+    if outside.any():
+        k = int(np.argmax(outside))
+        i = int(np.searchsorted(matrix.indptr, k, side="right")) - 1
+        _outside(matrix.data[k], files[int(matrix.indices[k])], locations[i], src)
+    _check_row_sums(np.asarray(matrix.sum(axis=1), dtype=float).ravel(), locations, src)
+    _freeze(matrix)
+    return matrix
+
+
+def _check_shape(shape, files: tuple, locations: tuple, src: str | None) -> None:
+    if tuple(shape) != (len(locations), len(files)):
+        raise InputError(
+            f"popularity has shape {tuple(shape)}, expected "
+            f"({len(locations)} locations, {len(files)} files)",
+            source=src,
+            field="probability",
+        )
+
+
+def _outside(value: float, file, location, src: str | None) -> None:
+    raise InputError(
+        f"probability {value:g} of file {file!r} at location {location!r} is outside [0, 1]",
+        source=src,
+        field="probability",
+    )
+
+
+def _check_row_sums(sums: np.ndarray, locations: tuple, src: str | None) -> None:
+    if (sums > 1 + ROW_SUM_TOL).any():
+        i = int(np.argmax(sums > 1 + ROW_SUM_TOL))
+        raise InputError(
+            f"probabilities at location {locations[i]!r} sum to {sums[i]:.9g}, above 1",
+            source=src,
+            field="probability",
+        )
 
 
 def _finite_array(values, name: str, source: str | None) -> np.ndarray:

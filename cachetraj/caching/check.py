@@ -1,12 +1,16 @@
 """The independent caching checker: recomputes a (tour, cache) pair's reward from the tables.
 
 Deliberately shares no code with the model or the heuristics: the tour goes through
-:func:`cachetraj.check.check`, the reward is summed with plain loops.
+:func:`cachetraj.check.check`, the reward is summed with plain loops. A sparse (CSR)
+popularity is read entry by entry from its own arrays (``indptr``, ``indices``, ``data``),
+never densified: the loop runs over the stored entries of the visited locations' rows.
 """
 
 from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
+
+import numpy as np
 
 from cachetraj.caching.catalogue import CAPACITY_TOL, Catalogue
 from cachetraj.check import check
@@ -34,23 +38,37 @@ def check_cache(
     check(instance, tour)
     column = {file: f for f, file in enumerate(catalogue.files)}
     files: list[int] = []
+    seen: set[int] = set()
     for file in cache:
         if file not in column:
             raise TourError(f"unknown file id {file!r}")
-        if column[file] in files:
+        if column[file] in seen:
             raise TourError(f"file {file!r} is cached twice")
         files.append(column[file])
+        seen.add(column[file])
     size = 0.0
     for f in files:
         size += float(catalogue.sizes[f])
     if size > catalogue.capacity + CAPACITY_TOL:
         raise TourError(f"cache holds {size:g}, over the capacity {catalogue.capacity:g}")
     row = {location: i for i, location in enumerate(instance.ids)}
+    popularity = catalogue.popularity
     reward = 0.0
+    if isinstance(popularity, np.ndarray):
+        for location in set(tour):
+            i = row[location]
+            for f in files:
+                reward += float(catalogue.demand[i]) * float(popularity[i, f])
+        return reward
+    indptr = popularity.indptr
     for location in set(tour):
         i = row[location]
-        for f in files:
-            reward += float(catalogue.demand[i]) * float(catalogue.popularity[i, f])
+        first, last = int(indptr[i]), int(indptr[i + 1])
+        columns = popularity.indices[first:last].tolist()
+        values = popularity.data[first:last].tolist()
+        for f, p in zip(columns, values, strict=True):
+            if f in seen:
+                reward += float(catalogue.demand[i]) * p
     return reward
 
 

@@ -22,7 +22,6 @@ at 1), so their reward counts, as their score does in UTD; they need no ``served
 
 from __future__ import annotations
 
-import numpy as np
 import pyomo.environ as pyo
 
 from cachetraj.caching.catalogue import Catalogue
@@ -55,13 +54,10 @@ def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.Concret
     check_alignment(instance, catalogue)
     m = build_utd_model(instance)
     m.catalogue = catalogue
-    weights = catalogue.weights
+    rows, cols, values = catalogue.nonzero_weights()
+    weights = {(int(i), int(f)): float(w) for i, f, w in zip(rows, cols, values, strict=True)}
     fixed_visit = {instance.start, instance.end}
-    pairs = [
-        (int(i), int(f))
-        for i, f in np.argwhere(weights > 0)
-        if not (m.y[int(i)].fixed and m.y[int(i)].value == 0)
-    ]
+    pairs = [(i, f) for i, f in weights if not (m.y[i].fixed and m.y[i].value == 0)]
     m.F = pyo.Set(initialize=range(catalogue.n_files), ordered=True)
     m.cached = pyo.Var(m.F, domain=pyo.Binary)
     sized = [f for f in m.F if catalogue.sizes[f] > 0]
@@ -90,6 +86,6 @@ def build_caching_model(instance: Instance, catalogue: Catalogue) -> pyo.Concret
     m.served_capacity = pyo.Constraint(sorted(by_location), rule=served_capacity_rule)
     m.objective.deactivate()
     m.reward = pyo.Objective(
-        expr=sum(float(weights[i, f]) * m.served[i, f] for i, f in pairs), sense=pyo.maximize
+        expr=sum(weights[i, f] * m.served[i, f] for i, f in pairs), sense=pyo.maximize
     )
     return m
