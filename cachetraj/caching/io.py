@@ -10,8 +10,10 @@ popularity table
 ``[caching]`` table of a scenario
     ``capacity`` (size units) or ``capacity_fraction`` (of the catalogue's total size), and
     either ``files`` + ``popularity`` (paths relative to the scenario) or ``zipf`` (an inline
-    table with ``files``, ``exponent``, ``locality``, ``seed``, ``sizes``; see
+    table with ``files``, ``exponent``, ``locality``, ``seed``, ``sizes``, ``requests``; see
     :func:`cachetraj.caching.zipf.zipf_catalogue`).
+
+Large popularity tables are read into a sparse (CSR) matrix: see :func:`read_popularity`.
 """
 
 from __future__ import annotations
@@ -29,7 +31,11 @@ from cachetraj.instance import Instance
 from cachetraj.io.tables import number_column, read_table
 
 TABLE_KEYS = ("capacity", "capacity_fraction", "files", "popularity", "zipf")
-ZIPF_KEYS = ("files", "exponent", "locality", "seed", "sizes")
+ZIPF_KEYS = ("files", "exponent", "locality", "seed", "sizes", "requests")
+#: A popularity table over more cells (locations x files) than this is read sparse.
+SPARSE_CELLS = 1_000_000
+#: ... unless it lists more than this share of the pairs (then dense takes less memory).
+SPARSE_DENSITY = 0.5
 
 
 def read_files(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
@@ -53,46 +59,61 @@ def read_files(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
     return tuple(frame["file"]), sizes
 
 
-def read_popularity(
-    path: Path, locations: Sequence[Hashable], files: Sequence[Hashable]
-) -> np.ndarray:
-    """Popularity matrix (locations x files) from a ``location,file,probability`` CSV table."""
+def read_popularity(path: Path, locations: Sequence[Hashable], files: Sequence[Hashable]):
+    """Popularity matrix (locations x files) from a ``location,file,probability`` CSV table.
+
+    Dense (``numpy.ndarray``) up to :data:`SPARSE_CELLS` cells, else a CSR array
+    (``scipy.sparse.csr_array``) unless more than :data:`SPARSE_DENSITY` of the pairs are
+    listed. Read column-wise (no Python loop per row): two million rows take seconds. Errors
+    name the first bad line, checking each line for an undeclared location, an undeclared
+    file, a repeated pair and a probability outside [0, 1], in this order.
+    """
+    import pandas as pd
+
     source = str(path)
-    row_of = {str(location): i for i, location in enumerate(locations)}
-    column_of = {str(file): f for f, file in enumerate(files)}
-    matrix = np.zeros((len(locations), len(files)))
-    seen: set[tuple[int, int]] = set()
     frame = read_table(path, ("location", "file", "probability"))
     values = number_column(frame, "probability", source)
-    rows = zip(frame.index, frame["location"], frame["file"], values, strict=True)
-    for line, location, file, value in rows:
-        if location not in row_of:
+    rows = pd.Index([str(location) for location in locations]).get_indexer(frame["location"])
+    cols = pd.Index([str(file) for file in files]).get_indexer(frame["file"])
+    known = (rows >= 0) & (cols >= 0)
+    key = np.where(known, rows.astype(np.int64) * len(files) + cols, -1 - np.arange(len(rows)))
+    repeated = pd.Series(key).duplicated().to_numpy()
+    outside = ~((values >= 0) & (values <= 1))
+    bad = ~known | repeated | outside
+    if bad.any():
+        k = int(np.argmax(bad))
+        line, location, file = frame.index[k], frame["location"].iloc[k], frame["file"].iloc[k]
+        if rows[k] < 0:
             raise InputError(
                 f"line {line}: location {location!r} is not declared in the scenario",
                 source=source,
                 field="location",
             )
-        if file not in column_of:
+        if cols[k] < 0:
             raise InputError(
                 f"line {line}: file {file!r} is not declared in the files table",
                 source=source,
                 field="file",
             )
-        i, f = row_of[location], column_of[file]
-        if (i, f) in seen:
+        if repeated[k]:
             raise InputError(
                 f"line {line}: location {location!r} and file {file!r} listed twice",
                 source=source,
             )
-        seen.add((i, f))
-        if not 0 <= value <= 1:
-            raise InputError(
-                f"line {line}: probability {value:g} is outside [0, 1]",
-                source=source,
-                field="probability",
-            )
-        matrix[i, f] = value
-    return matrix
+        raise InputError(
+            f"line {line}: probability {values[k]:g} is outside [0, 1]",
+            source=source,
+            field="probability",
+        )
+    shape = (len(locations), len(files))
+    cells = shape[0] * shape[1]
+    if cells <= SPARSE_CELLS or len(values) > SPARSE_DENSITY * cells:
+        matrix = np.zeros(shape)
+        matrix[rows, cols] = values
+        return matrix
+    from scipy.sparse import coo_array
+
+    return coo_array((values, (rows, cols)), shape=shape).tocsr()
 
 
 def load_catalogue(
@@ -203,6 +224,7 @@ def _zipf(
             capacity_fraction=0.0 if fraction is None else fraction,
             seed=seed,
             demand=demand,
+            requests=spec.get("requests"),
         )
     except InputError as error:
         field = f"caching.{error.field}" if error.field else "caching.zipf"
