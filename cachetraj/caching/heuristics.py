@@ -11,6 +11,9 @@ most-popular (the baseline without co-design)
     Cache the files of highest global request mass ``sum_i demand_i P[i, f]`` over *all*
     locations (an exact knapsack on that mass, so the best tour-agnostic cache), then plan the
     tour for the rewards that cache gives.
+large instances
+    Above :data:`cachetraj.caching.large.LARGE_CELLS` location-file pairs (or past the dense
+    tour search's size) both hand over to :mod:`cachetraj.caching.large` (option ``large``).
 greedy
     The same cache, with the tour planned by the paper's greedy: the analyst's simplest
     pipeline. With a cache that holds every file it is the UTD greedy on the scores
@@ -108,6 +111,7 @@ def most_popular(
     seed: int = 0,
     tour_method: str | None = None,
     method: str = "most-popular",
+    large: bool | None = None,
 ) -> Result:
     """The baseline: most popular files first, then the tour (see the module docstring).
 
@@ -121,9 +125,23 @@ def most_popular(
         UTD method planning the tour; default :func:`default_tour_method`.
     method
         Name recorded in the result.
+    large
+        Use :func:`cachetraj.caching.large.large_most_popular` (the whole time limit for
+        one tour search); ``None``: when :func:`cachetraj.caching.large.is_large`.
     """
     began = time.perf_counter()
     check_alignment(instance, catalogue)
+    if large or (large is None and _is_large(instance, catalogue)):
+        from cachetraj.caching.large import large_most_popular
+
+        return large_most_popular(
+            instance,
+            catalogue,
+            time_limit=time_limit,
+            seed=seed,
+            tour_method=tour_method,
+            method=method,
+        )
     tour_method = tour_method or default_tour_method()
     cache = popular_cache(catalogue)
     tour = plan_tour(
@@ -162,6 +180,7 @@ def alternating(
     tour_method: str | None = None,
     tour_time_limit: float | None = 0.2,
     max_rounds: int = 50,
+    large: bool | None = None,
 ) -> Result:
     """Alternate exact cache choice and UTD tour planning from several starts.
 
@@ -183,6 +202,9 @@ def alternating(
         method's default). Deterministic methods such as ``greedy`` ignore it.
     max_rounds
         Safety cap on tour/cache rounds per start.
+    large
+        Use :func:`cachetraj.caching.large.large_alternating` (one chain of rounds under the
+        deadline, default 10 s); ``None``: when :func:`cachetraj.caching.large.is_large`.
 
     Returns
     -------
@@ -192,6 +214,17 @@ def alternating(
     """
     began = time.perf_counter()
     check_alignment(instance, catalogue)
+    if large or (large is None and _is_large(instance, catalogue)):
+        from cachetraj.caching.large import large_alternating
+
+        return large_alternating(
+            instance,
+            catalogue,
+            time_limit=time_limit,
+            seed=seed,
+            tour_method=tour_method,
+            max_rounds=max_rounds,
+        )
     if starts < 1:
         raise ValueError(f"starts must be at least 1, got {starts}")
     deadline = None if time_limit is None else began + time_limit
@@ -248,6 +281,12 @@ def alternating(
         began=began,
         stats={"starts": starts, "rounds": rounds, "tour_method": tour_method},
     )
+
+
+def _is_large(instance: Instance, catalogue: Catalogue) -> bool:
+    from cachetraj.caching.large import is_large
+
+    return is_large(instance, catalogue)
 
 
 def _random_cache(catalogue: Catalogue, rng: np.random.Generator) -> list[int]:

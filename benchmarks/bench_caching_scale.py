@@ -1,0 +1,165 @@
+"""Caching co-design at scale: 1 000 x 10 000 and 10 000 x 100 000, sparse popularity.
+
+Each case is the paper's topology (``paper_instance(n, budget, seed)``: depot at (0, 0),
+locations N(0, 1) restricted to [-1, 1] km, scores N(5, 2.5) used as demand, 70 km/h) with
+a Zipf catalogue in which every location requests only ``requests`` files (``zipf_catalogue(
+..., requests=R)``, exponent 0.8, locality 0.5, equal sizes; stored sparse) and a cache of
+``capacity`` of the catalogue. Every (case, method) runs in a fresh subprocess, which
+compiles the tour search first (on-disk numba cache) and then times: generating the
+instance and catalogue, the solve (``solve_caching`` with ``--time-limit``-sized limits,
+the same for both methods), and the independent checks (``check_result`` and
+``check_caching_result``). Peak memory is the subprocess's ``ru_maxrss`` (Python, imports and
+all). Prints a table and writes ``results/bench_caching_scale.csv``.
+
+    python benchmarks/bench_caching_scale.py                  # the three default cases
+    python benchmarks/bench_caching_scale.py --cases 1000     # only the 1 000 x 10 000 one
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+#: n -> (files, requests per location, cache share of the catalogue, budget min, time s)
+CASES = {
+    1000: (10_000, 300, 0.02, 8.0, 9.0),
+    3000: (30_000, 250, 0.02, 8.0, 20.0),
+    10000: (100_000, 200, 0.02, 8.0, 55.0),
+}
+METHODS = ("most-popular", "alternating")
+
+
+def worker(n: int, method: str, seed: int) -> dict:
+    """One (case, method) in this process: a dict of measurements."""
+    import resource
+    import time
+
+    import numpy as np
+
+    from cachetraj import paper_instance, solve
+    from cachetraj.caching import solve_caching, zipf_catalogue
+    from cachetraj.caching.check import check_caching_result
+    from cachetraj.check import check_result
+
+    files, requests, capacity, budget, time_limit = CASES[n]
+    warm = paper_instance(30, 4.0, seed=0)  # compile (or load) the searches before any clock
+    solve(warm, "heuristic", max_iterations=2)
+    solve(warm, "heuristic", max_iterations=2, large=True)
+
+    began = time.perf_counter()
+    instance = paper_instance(n, budget, seed=seed)
+    catalogue = zipf_catalogue(
+        instance,
+        files=files,
+        requests=requests,
+        exponent=0.8,
+        locality=0.5,
+        capacity_fraction=capacity,
+        seed=seed,
+    )
+    generated = time.perf_counter()
+    result = solve_caching(instance, catalogue, method=method, time_limit=time_limit, seed=seed)
+    solved = time.perf_counter()
+    check_result(instance, result)
+    reward = check_caching_result(instance, catalogue, result)
+    checked = time.perf_counter()
+    return {
+        "n": n,
+        "files": files,
+        "requests": requests,
+        "capacity": int(round(catalogue.capacity)),
+        "budget_min": budget,
+        "seed": seed,
+        "method": method,
+        "time_limit_s": time_limit,
+        "generate_s": round(generated - began, 2),
+        "solve_s": round(solved - generated, 2),
+        "check_s": round(checked - solved, 2),
+        "total_s": round(checked - began, 2),
+        "peak_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "reward": round(reward, 3),
+        "visited": result.visited - 1,
+        "cached": len(result.cache),
+        "sparse": catalogue.is_sparse,
+        "dense_matrix_built": instance.metric._matrix is not None,
+        "rounds": result.stats.get("rounds"),
+        "popularity_mb": round(
+            sum(a.nbytes for a in (catalogue.popularity.data, catalogue.popularity.indices))
+            / 2**20,
+            1,
+        ),
+        "dense_popularity_mb": round(8 * catalogue.n_locations * files / 2**20),
+        "numpy": np.__version__,
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--cases", type=int, nargs="+", default=list(CASES), choices=list(CASES))
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--out", type=Path, default=Path(__file__).parent / "results" / "bench_caching_scale.csv"
+    )
+    parser.add_argument("--worker", nargs=2, metavar=("N", "METHOD"), help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker:
+        print(json.dumps(worker(int(args.worker[0]), args.worker[1], args.seed)))
+        return 0
+    rows = []
+    for n in args.cases:
+        for method in METHODS:
+            command = [
+                sys.executable,
+                __file__,
+                "--worker",
+                str(n),
+                method,
+                "--seed",
+                str(args.seed),
+            ]
+            done = subprocess.run(command, capture_output=True, text=True, check=True)
+            rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+            print(f"done: n={n} {method}", file=sys.stderr)
+    popular = {row["n"]: row["reward"] for row in rows if row["method"] == "most-popular"}
+    for row in rows:
+        base = popular.get(row["n"])
+        row["vs_popular_pct"] = round(100 * (row["reward"] - base) / base, 2) if base else None
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print_table(rows)
+    print(f"\nCSV: {args.out}")
+    return 0
+
+
+def print_table(rows: list[dict]) -> None:
+    columns = [
+        ("n", "n"),
+        ("files", "files"),
+        ("requests", "req/loc"),
+        ("capacity", "cache"),
+        ("method", "method"),
+        ("time_limit_s", "limit s"),
+        ("solve_s", "solve s"),
+        ("total_s", "total s"),
+        ("peak_mb", "peak MB"),
+        ("reward", "reward"),
+        ("visited", "visited"),
+        ("vs_popular_pct", "vs pop %"),
+    ]
+    text = [[head for _, head in columns]]
+    for row in rows:
+        text.append([str(row[key]) for key, _ in columns])
+    widths = [max(len(line[k]) for line in text) for k in range(len(columns))]
+    for line in text:
+        print("  ".join(cell.rjust(width) for cell, width in zip(line, widths, strict=True)))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
