@@ -3,16 +3,16 @@
 Each case is the paper's topology (``paper_instance(n, budget, seed)``: depot at (0, 0),
 locations N(0, 1) restricted to [-1, 1] km, scores N(5, 2.5) used as demand, 70 km/h) with
 a Zipf catalogue in which every location requests only ``requests`` files (``zipf_catalogue(
-..., requests=R)``, exponent 0.8, locality 0.5, equal sizes; stored sparse) and a cache of
-``capacity`` of the catalogue. Every (case, method) runs in a fresh subprocess, which
+..., requests=R)``, exponent 0.8, locality 0.5 or 1, equal sizes; stored sparse) and a cache
+of 2 % of the catalogue. Every (case, method) runs in a fresh subprocess, which
 compiles the tour search first (on-disk numba cache) and then times: generating the
 instance and catalogue, the solve (``solve_caching`` with ``--time-limit``-sized limits,
 the same for both methods), and the independent checks (``check_result`` and
 ``check_caching_result``). Peak memory is the subprocess's ``ru_maxrss`` (Python, imports and
 all). Prints a table and writes ``results/bench_caching_scale.csv``.
 
-    python benchmarks/bench_caching_scale.py                  # the three default cases
-    python benchmarks/bench_caching_scale.py --cases 1000     # only the 1 000 x 10 000 one
+    python benchmarks/bench_caching_scale.py                  # the four cases (about 5 min)
+    python benchmarks/bench_caching_scale.py --cases 1k       # only 1 000 x 10 000
 """
 
 from __future__ import annotations
@@ -24,16 +24,17 @@ import subprocess
 import sys
 from pathlib import Path
 
-#: n -> (files, requests per location, cache share of the catalogue, budget min, time s)
+#: case name -> (n, files, requests per location, locality, cache share, budget min, time s)
 CASES = {
-    1000: (10_000, 300, 0.02, 8.0, 9.0),
-    3000: (30_000, 250, 0.02, 8.0, 20.0),
-    10000: (100_000, 200, 0.02, 8.0, 55.0),
+    "1k": (1000, 10_000, 300, 0.5, 0.02, 8.0, 9.0),
+    "1k-loc1": (1000, 10_000, 300, 1.0, 0.02, 8.0, 9.0),
+    "10k": (10_000, 100_000, 200, 0.5, 0.02, 8.0, 55.0),
+    "10k-loc1": (10_000, 100_000, 200, 1.0, 0.02, 8.0, 55.0),
 }
 METHODS = ("most-popular", "alternating")
 
 
-def worker(n: int, method: str, seed: int) -> dict:
+def worker(case: str, method: str, seed: int) -> dict:
     """One (case, method) in this process: a dict of measurements."""
     import resource
     import time
@@ -45,7 +46,7 @@ def worker(n: int, method: str, seed: int) -> dict:
     from cachetraj.caching.check import check_caching_result
     from cachetraj.check import check_result
 
-    files, requests, capacity, budget, time_limit = CASES[n]
+    n, files, requests, locality, capacity, budget, time_limit = CASES[case]
     warm = paper_instance(30, 4.0, seed=0)  # compile (or load) the searches before any clock
     solve(warm, "heuristic", max_iterations=2)
     solve(warm, "heuristic", max_iterations=2, large=True)
@@ -57,7 +58,7 @@ def worker(n: int, method: str, seed: int) -> dict:
         files=files,
         requests=requests,
         exponent=0.8,
-        locality=0.5,
+        locality=locality,
         capacity_fraction=capacity,
         seed=seed,
     )
@@ -68,9 +69,11 @@ def worker(n: int, method: str, seed: int) -> dict:
     reward = check_caching_result(instance, catalogue, result)
     checked = time.perf_counter()
     return {
+        "case": case,
         "n": n,
         "files": files,
         "requests": requests,
+        "locality": locality,
         "capacity": int(round(catalogue.capacity)),
         "budget_min": budget,
         "seed": seed,
@@ -99,7 +102,7 @@ def worker(n: int, method: str, seed: int) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--cases", type=int, nargs="+", default=list(CASES), choices=list(CASES))
+    parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
         "--out", type=Path, default=Path(__file__).parent / "results" / "bench_caching_scale.csv"
@@ -107,26 +110,26 @@ def main(argv=None) -> int:
     parser.add_argument("--worker", nargs=2, metavar=("N", "METHOD"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
-        print(json.dumps(worker(int(args.worker[0]), args.worker[1], args.seed)))
+        print(json.dumps(worker(args.worker[0], args.worker[1], args.seed)))
         return 0
     rows = []
-    for n in args.cases:
+    for case in args.cases:
         for method in METHODS:
             command = [
                 sys.executable,
                 __file__,
                 "--worker",
-                str(n),
+                case,
                 method,
                 "--seed",
                 str(args.seed),
             ]
             done = subprocess.run(command, capture_output=True, text=True, check=True)
             rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
-            print(f"done: n={n} {method}", file=sys.stderr)
-    popular = {row["n"]: row["reward"] for row in rows if row["method"] == "most-popular"}
+            print(f"done: {case} {method}", file=sys.stderr)
+    popular = {row["case"]: row["reward"] for row in rows if row["method"] == "most-popular"}
     for row in rows:
-        base = popular.get(row["n"])
+        base = popular.get(row["case"])
         row["vs_popular_pct"] = round(100 * (row["reward"] - base) / base, 2) if base else None
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w", newline="") as handle:
@@ -143,6 +146,7 @@ def print_table(rows: list[dict]) -> None:
         ("n", "n"),
         ("files", "files"),
         ("requests", "req/loc"),
+        ("locality", "loc"),
         ("capacity", "cache"),
         ("method", "method"),
         ("time_limit_s", "limit s"),

@@ -17,7 +17,7 @@ round-off in the order of summation). Who stores sparse: :func:`cachetraj.cachin
 read_popularity` above :data:`~cachetraj.caching.io.SPARSE_CELLS` cells, and
 :func:`cachetraj.caching.zipf.zipf_catalogue` when a location requests only some files
 (``requests=``); a 10 000 x 100 000 catalogue with 200 requests per location then takes
-about 25 MB instead of 8 GB.
+about 30 MB instead of 8 GB.
 """
 
 from __future__ import annotations
