@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from cachetraj import Instance, TourError, check_result, solve
 from cachetraj.caching import CACHING_METHODS, Catalogue, check_cache, solve_caching
 from cachetraj.caching.check import check_caching_result
+from cachetraj.caching.dominance import file_dominance
 from cachetraj.caching.model import build_caching_model
 from cachetraj.caching.zipf import zipf_catalogue
 
@@ -76,8 +77,11 @@ def checked(instance: Instance, catalogue: Catalogue, result) -> float:
     integral=st.booleans(),
     rewards=st.sampled_from(["location", "pairs"]),
     warm_start=st.booleans(),
+    dominance=st.booleans(),
 )
-def test_exact_equals_brute_force(seed, optional, files, closed, integral, rewards, warm_start):
+def test_exact_equals_brute_force(
+    seed, optional, files, closed, integral, rewards, warm_start, dominance
+):
     instance, catalogue = random_problem(seed, optional, files, closed=closed, integral=integral)
     expected = brute_force_optimum(instance, catalogue)
     result = solve_caching(
@@ -87,6 +91,7 @@ def test_exact_equals_brute_force(seed, optional, files, closed, integral, rewar
         start_tour_method="greedy",
         rewards=rewards,
         warm_start=warm_start,
+        dominance=dominance,
     )
     if expected is None:
         assert result.status == "infeasible"
@@ -95,6 +100,7 @@ def test_exact_equals_brute_force(seed, optional, files, closed, integral, rewar
     assert checked(instance, catalogue, result) == pytest.approx(expected, abs=1e-6)
     assert result.bound == pytest.approx(expected, abs=1e-6)
     for method, options in (
+        ("joint", {"max_rounds": 5}),
         ("alternating", {"tour_method": "greedy"}),
         ("most-popular", {"tour_method": "greedy"}),
         ("greedy", {}),
@@ -328,3 +334,68 @@ def test_shared_ranking_separates(medium):
     mass = catalogue.popularity[0, [catalogue.file_index(f) for f in popular.cache]].sum()
     assert checked(instance, catalogue, joint) == pytest.approx(utd.score * mass)
     assert checked(instance, catalogue, popular) == pytest.approx(joint.score)
+
+
+def test_joint_is_reproducible_and_at_least_most_popular(medium):
+    instance, catalogue = medium
+    first = solve_caching(instance, catalogue, method="joint", seed=3, max_rounds=40)
+    again = solve_caching(instance, catalogue, method="joint", seed=3, max_rounds=40)
+    assert (first.tour, first.cache, first.score) == (again.tour, again.cache, again.score)
+    assert first.stats["rounds"] == 40
+    optimum = checked(instance, catalogue, solve_caching(instance, catalogue))
+    assert checked(instance, catalogue, first) <= optimum + 1e-9
+    popular = solve_caching(instance, catalogue, method="most-popular", tour_method="exact")
+    assert first.score >= checked(instance, catalogue, popular) - 1e-9
+
+
+def test_joint_time_limit_is_the_search_time():
+    rng = np.random.default_rng(5)
+    coords = np.vstack([[0, 0], rng.uniform(-1, 1, (40, 2))])
+    instance = Instance.from_coordinates(coords, rng.uniform(0, 10, 41), budget=5.0)
+    catalogue = zipf_catalogue(instance, files=60, locality=0.8, seed=5)
+    result = solve_caching(instance, catalogue, method="joint", time_limit=0.3)
+    checked(instance, catalogue, result)
+    assert result.stats["rounds"] > 0  # loading compiled code is not charged to the search
+
+
+def test_dominance_keeps_one_of_identical_files():
+    """Two identical files and room for one: exactly one may go, and the optimum stays."""
+    instance = Instance.from_coordinates([(0, 0), (0.5, 0), (0, 0.5)], [1, 1, 1], budget=3.0)
+    column = [[0.2], [0.3], [0.1]]
+    catalogue = Catalogue(
+        files=("a", "b", "c"),
+        sizes=[1.0, 1.0, 1.0],
+        capacity=1.0,
+        locations=instance.ids,
+        popularity=np.hstack([column, column, [[0.0], [0.1], [0.4]]]),
+        demand=[1.0, 1.0, 1.0],
+    )
+    reduction = file_dominance(catalogue, np.arange(3))
+    assert reduction.excluded == (1,)  # b equals a, which comes first; c is not dominated
+    assert solve_caching(instance, catalogue).score == pytest.approx(0.6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), files=st.integers(2, 7))
+def test_dominance_keeps_an_optimal_cache(seed, files):
+    """Every location visited: the best cache obeying the reductions is the best cache."""
+    instance, catalogue = random_problem(seed, 3, files)
+    reduction = file_dominance(catalogue, np.arange(instance.n))
+    everyone = range(instance.n)
+    best = kept = 0.0
+    for r in range(files + 1):
+        for cache in itertools.combinations(range(files), r):
+            if not catalogue.fits(cache):
+                continue
+            reward = catalogue.reward(everyone, cache)
+            best = max(best, reward)
+            chosen = set(cache)
+            if not chosen & set(reduction.excluded) and all(
+                g in chosen for f, g in reduction.rows if f in chosen
+            ):
+                kept = max(kept, reward)
+    assert kept == pytest.approx(best)
+    canonical = reduction.canonical(catalogue, list(everyone))
+    assert catalogue.fits(canonical) and not set(canonical) & set(reduction.excluded)
+    assert all(g in canonical for f, g in reduction.rows if f in canonical)
+    assert catalogue.reward(everyone, canonical) == pytest.approx(best)

@@ -35,6 +35,7 @@ import numpy as np
 import pyomo.environ as pyo
 
 from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.dominance import file_dominance
 from cachetraj.caching.knapsack import best_cache
 from cachetraj.errors import InputError
 from cachetraj.instance import Instance
@@ -59,6 +60,7 @@ def build_caching_model(
     catalogue: Catalogue,
     *,
     rewards: Literal["location", "pairs"] = "location",
+    dominance: bool = True,
 ) -> pyo.ConcreteModel:
     """Build the joint model of ``instance`` and ``catalogue`` (see the module docstring).
 
@@ -69,13 +71,18 @@ def build_caching_model(
     rewards
         ``location`` (per-location reward variables, the engines' default) or ``pairs``
         (per location-and-file variables).
+    dominance
+        With the location form: fix ``cached`` at 0 for files no optimal cache needs and
+        add ``dominance`` rows ``cached[f] <= cached[g]``
+        (:mod:`cachetraj.caching.dominance`); they keep an optimal solution, not all.
 
     Returns
     -------
     pyomo.environ.ConcreteModel
         The UTD model's components plus ``F`` (file indices), ``cached``, ``capacity_limit``
         (absent if every size is 0), the reward form's components and the active objective
-        ``reward``; plain attributes ``catalogue`` and ``rewards``.
+        ``reward``; plain attributes ``catalogue``, ``rewards`` and, with dominance,
+        ``file_dominance``.
     """
     if rewards not in REWARD_FORMS:
         choices = ", ".join(REWARD_FORMS)
@@ -96,6 +103,8 @@ def build_caching_model(
     rows, cols, weights = rows[live], cols[live], weights[live]
     if rewards == "location":
         _location_rewards(m, catalogue, rows, cols, weights)
+        if dominance:
+            _dominance(m, catalogue)
     else:
         _pair_rewards(m, catalogue, rows, cols, weights)
     m.objective.deactivate()
@@ -127,6 +136,17 @@ def _location_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:
 
     m.reward_cache = pyo.Constraint(m.L, rule=cache_rule)
     m.reward = pyo.Objective(expr=sum(m.reward_at[i] for i in m.L), sense=pyo.maximize)
+
+
+def _dominance(m, catalogue: Catalogue) -> None:
+    reduction = file_dominance(catalogue, np.array(list(m.L), dtype=np.int64))
+    m.file_dominance = reduction
+    for f in reduction.excluded:
+        m.cached[f].fix(0)
+    m.dominance = pyo.Constraint(
+        range(len(reduction.rows)),
+        rule=lambda m, k: m.cached[reduction.rows[k][0]] <= m.cached[reduction.rows[k][1]],
+    )
 
 
 def _pair_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:
@@ -161,7 +181,10 @@ def start_values(
     model: pyo.ConcreteModel, tour: list[int], cache: list[int]
 ) -> list[tuple[pyo.Var, float]]:
     """Values of the cache and reward variables for ``tour`` with ``cache`` (file indices),
-    to complete a MIP start of the tour."""
+    to complete a MIP start of the tour (with the model's dominance reductions, the tour's
+    best cache that obeys them, of the same reward)."""
+    if getattr(model, "file_dominance", None) is not None:
+        cache = model.file_dominance.canonical(model.catalogue, tour)
     visited, on_board = set(tour), set(cache)
     values = [(model.cached[f], float(f in on_board)) for f in model.F]
     if model.rewards == "pairs":

@@ -39,6 +39,8 @@ DEFAULT_TIME_LIMIT = 1.0
 ACCEPT = 0.99
 #: Rounds without a new best before the search returns to the best pair.
 RESTART_AFTER = 30
+#: Tour searches of the two starts run this many times ``tour_iterations``.
+START_ITERATIONS = 10
 
 
 def joint(
@@ -87,9 +89,9 @@ def joint(
     fixed = {instance.start, instance.end}
     optional = np.array([i for i in np.flatnonzero(reachable(instance)) if i not in fixed])
 
-    def plan(cache: list[int], tour: np.ndarray) -> np.ndarray:
+    def plan(cache: list[int], tour: np.ndarray, iterations: int = tour_iterations) -> np.ndarray:
         data = TourData.of(times, catalogue.location_rewards(cache), budget)
-        return search(data, tour, rng, deadline, tour_iterations)[0]
+        return search(data, tour, rng, deadline, iterations)[0]
 
     def pair(tour: np.ndarray) -> tuple[np.ndarray, list[int], float]:
         cache = cache_for_tour(catalogue, tour.tolist())
@@ -98,9 +100,10 @@ def joint(
     start = np.array(first)
     everything = list(range(catalogue.n_files))
     popular = popular_cache(catalogue)
-    popular_tour = plan(popular, start)
+    # the starts get longer searches: the baseline's tour should be as good as its own
+    popular_tour = plan(popular, start, START_ITERATIONS * tour_iterations)
     candidates = [
-        pair(plan(everything, start)),
+        pair(plan(everything, start, START_ITERATIONS * tour_iterations)),
         pair(popular_tour),
         (popular_tour, popular, catalogue.reward(popular_tour.tolist(), popular)),
     ]

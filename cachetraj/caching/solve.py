@@ -107,6 +107,7 @@ def solve_exact(
     warm_start: bool = True,
     start_tour_method: str | None = None,
     rewards: str = "location",
+    dominance: bool = True,
     log: bool = False,
 ) -> Result:
     """Optimal tour and cache of the joint model (see the module docstring).
@@ -132,6 +133,9 @@ def solve_exact(
         Reward form of the joint model (:func:`~cachetraj.caching.model.build_caching_model`):
         ``location`` (reward cuts separated by ``scip``; the default) or ``pairs`` (the
         form of the first releases).
+    dominance
+        Reduce the location form by dominance between files
+        (:mod:`cachetraj.caching.dominance`).
     log
         Print the solver's log (and, for ``highs-loop``, a line per round).
 
@@ -166,7 +170,7 @@ def solve_exact(
                 tour_time_limit=0.1,
             )
         incumbent.offer([instance.index(location) for location in start.tour])
-    model = build_caching_model(instance, catalogue, rewards=rewards)
+    model = build_caching_model(instance, catalogue, rewards=rewards, dominance=dominance)
     stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
     status, bound, engine_stats = _solve_model(
         engine,
