@@ -147,8 +147,8 @@ def optimum(instance: Instance, key, cache: dict, path: Path, time_limit: float)
 def warm_up() -> None:
     """Compile the search (numba) before any clock starts: a first run compiles once."""
     instance = paper_instance(12, 2, seed=0)
-    for method in ("greedy-2opt", "heuristic"):
-        solve(instance, method, max_iterations=2)
+    solve(instance, "greedy-2opt")
+    solve(instance, "heuristic", max_iterations=2)
     solve(instance, "heuristic", max_iterations=2, large=True)
 
 

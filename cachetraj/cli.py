@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cachetraj.errors import InputError, check_choice
+from cachetraj.errors import InputError
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
@@ -149,13 +149,13 @@ def _load(path: Path) -> tuple[Any, Any, str]:
 
 
 def _solver(args: argparse.Namespace, catalogue: Any):
-    """The solve to run, with the method (and engine) checked before any work starts."""
+    """The solve to run, with the method, its options and the engine checked before any work
+    starts (by the same registries as the Python API and the sweeps)."""
+    options = {} if args.engine is None else {"engine": args.engine}
     if catalogue is not None:
-        from cachetraj.caching import CACHING_METHODS, solve_caching
-        from cachetraj.caching.solve import ENGINES as CACHING_ENGINES
+        from cachetraj.caching.solve import CACHING_METHODS, ENGINES, solve_caching
 
-        check_choice(args.method, tuple(CACHING_METHODS), what="caching method", field="--method")
-        options = _engine_option(args, CACHING_ENGINES)
+        _check_method(args, CACHING_METHODS, ENGINES, options)
 
         def solver(instance):
             return solve_caching(
@@ -172,8 +172,7 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     from cachetraj.methods import METHODS, solve
     from cachetraj.solvers.exact import ENGINES
 
-    check_choice(args.method, tuple(METHODS), what="method", field="--method")
-    options = _engine_option(args, ENGINES)
+    _check_method(args, METHODS, ENGINES, options)
 
     def solver(instance):
         return solve(instance, args.method, time_limit=args.time_limit, seed=args.seed, **options)
@@ -181,16 +180,12 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     return solver
 
 
-def _engine_option(args: argparse.Namespace, engines: Any) -> dict[str, Any]:
-    """``{"engine": name}`` for ``--engine`` (none without it); only ``exact`` takes one."""
-    if args.engine is None:
-        return {}
-    if args.method != "exact":
-        raise InputError(
-            f"only the exact method takes an engine, not {args.method!r}", field="--engine"
-        )
-    check_choice(args.engine, tuple(engines), what="exact engine", field="--engine")
-    return {"engine": args.engine}
+def _check_method(args: argparse.Namespace, methods: Any, engines: Any, options: dict) -> None:
+    """``--method`` registered, ``--engine`` (if given) an option it takes and registered."""
+    methods.check(args.method, field="--method")
+    methods.check_options(args.method, options, field="--engine")
+    if args.engine is not None:
+        engines.check(args.engine, field="--engine")
 
 
 def _check_output(path: Path, force: bool) -> None:

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from cachetraj.errors import InputError, check_choice
+from cachetraj.errors import InputError
 
 #: Default engine of ``reproduce``: the branch-and-cut proves the paper's instances fastest.
 FASTEST_ENGINE = "scip"
@@ -192,5 +192,4 @@ def _engine(engine: str | None) -> str | None:
 
     if engine is None:
         return FASTEST_ENGINE if FASTEST_ENGINE in ENGINES else None
-    check_choice(engine, tuple(sorted(ENGINES)), what="engine", field="--engine")
-    return engine
+    return ENGINES.check(engine, field="--engine")

@@ -25,7 +25,8 @@ class TourError(ValueError):
     """A tour that is not a feasible tour of its instance."""
 
 
-def _hint(value: str, choices: Sequence[str]) -> str:
+def hint(value: str, choices: Sequence[str]) -> str:
+    """``did you mean '<closest>'? `` for a misspelt ``value``, or nothing."""
     close = difflib.get_close_matches(value, choices, n=1)
     return f"did you mean {close[0]!r}? " if close else ""
 
@@ -47,14 +48,19 @@ def check_keys(
     for key in table:
         if key not in allowed:
             raise InputError(
-                f"unknown key; {_hint(str(key), allowed)}expected one of {', '.join(allowed)}",
+                f"unknown key; {hint(str(key), allowed)}expected one of {', '.join(allowed)}",
                 source=source,
                 field=f"{prefix}{key}",
             )
 
 
 def check_choice(
-    value: Any, choices: Sequence[str], *, what: str, field: str, source: str | None = None
+    value: Any,
+    choices: Sequence[str],
+    *,
+    what: str,
+    field: str | None = None,
+    source: str | None = None,
 ) -> None:
     """Refuse a ``value`` that is not one of ``choices`` (a method, an engine, ...).
 
@@ -65,7 +71,7 @@ def check_choice(
     """
     if value not in choices:
         raise InputError(
-            f"unknown {what} {value!r}; {_hint(str(value), choices)}"
+            f"unknown {what} {value!r}; {hint(str(value), choices)}"
             f"choose one of {', '.join(choices)}",
             source=source,
             field=field,

@@ -161,7 +161,7 @@ def test_caching_exact_takes_an_engine(capsys, tmp_path):
         assert record["cache"]
     status, out, err = run(capsys, "solve", path, "--method", "most-popular", "--engine", "scip")
     assert status == 2 and out == ""
-    assert "--engine: only the exact method takes an engine, not 'most-popular'" in err
+    assert "--engine: caching method 'most-popular' takes no option 'engine'" in err
     status, _, err = run(capsys, "solve", path, "--engine", "warp")
     assert status == 2 and "--engine: unknown exact engine 'warp'" in err
 
@@ -202,7 +202,10 @@ def test_bad_scenarios_exit_2_with_one_line(capsys, tmp_path, toml, csv_text, me
     ("arguments", "message"),
     [
         (["--method", "fancy"], "--method: unknown method 'fancy'; choose one of exact"),
-        (["--method", "greedy", "--engine", "highs-loop"], "only the exact method takes an engine"),
+        (
+            ["--method", "greedy", "--engine", "highs-loop"],
+            "--engine: method 'greedy' takes no option 'engine'; its options: time_limit, seed",
+        ),
         (["--engine", "warp"], "--engine: unknown exact engine 'warp'"),
         (["--budget", "-1"], "--budget: must be a non-negative number, got -1"),
         (["--budget", "nan"], "--budget: must be a non-negative number"),

@@ -20,12 +20,17 @@ from cachetraj.solvers.enumerate import solve_brute_force
 LOCAL = ("greedy-2opt", "heuristic")
 
 
+def _iterations(method: str, count: int) -> dict:
+    """An iteration budget for the methods that take one (the descent runs to its end)."""
+    return {"max_iterations": count} if method == "heuristic" else {}
+
+
 @settings(max_examples=120, deadline=None)
 @given(tiny_instances())
 def test_tours_checked_and_never_above_brute_force(instance):
     optimum = solve_brute_force(instance)
     for method in LOCAL:
-        result = solve(instance, method, max_iterations=15)
+        result = solve(instance, method, **_iterations(method, 15))
         check_result(instance, result)
         if optimum.status == "infeasible":
             assert result.status == "infeasible"
@@ -260,7 +265,7 @@ def test_infeasible_warm_start_is_an_input_error():
 def test_path_over_budget_is_infeasible():
     instance = Instance.from_coordinates([(0, 0), (5, 0), (1, 1)], [1, 1, 1], budget=4, end=1)
     for method in LOCAL:
-        result = solve(instance, method, max_iterations=5)
+        result = solve(instance, method, **_iterations(method, 5))
         assert result.status == "infeasible"
         check_result(instance, result)
 

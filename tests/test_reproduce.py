@@ -88,7 +88,7 @@ def test_table1_gives_the_papers_figures_only_at_its_budgets():
     [
         (["--topologies", "0"], "--topologies"),
         (["--time-limit", "-1"], "--time-limit"),
-        (["--engine", "gurobi"], "unknown engine"),
+        (["--engine", "gurobi"], "unknown exact engine"),
     ],
 )
 def test_reproduce_bad_options(tmp_path, capsys, args, message):

@@ -58,8 +58,14 @@ BAD = {
         "grid.locality: must hold a number in [0, 1]",
     ),
     "repeated value": ("[generator]\nn = 5\n[grid]\nbudget = [2, 2]", "lists a value twice"),
-    "bad method": ("[generator]\nn = 5\n[grid]\nmethod = ['gready']", "unknown UTD method"),
-    "bad engine": ("[generator]\nn = 5\n[grid]\nengine = ['gurobi']", "unknown engine"),
+    "bad method": (
+        "[generator]\nn = 5\n[grid]\nmethod = ['gready']",
+        "unknown method 'gready'; did you mean 'greedy'?",
+    ),
+    "bad engine": (
+        "[generator]\nn = 5\n[grid]\nengine = ['gurobi']",
+        "unknown exact engine 'gurobi'",
+    ),
     "no grid": ("[generator]\nn = 5", "grid: missing or empty"),
     "no base": ("[grid]\nbudget = [1]", "give exactly one of scenario"),
     "two bases": ("scenario = 'x.toml'\n[generator]\nn = 5\n[grid]\nbudget = [1]", "exactly one"),
@@ -360,13 +366,17 @@ def _failing_method(instance, *, time_limit=None, seed=0):
     return solve(instance, "greedy")
 
 
-def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_rows(tmp_path, monkeypatch, capsys):
+def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_rows(tmp_path, capsys):
     from cachetraj.methods import METHODS
 
-    monkeypatch.setitem(METHODS, "crashy", f"{__name__}:_failing_method")
+    METHODS.register("crashy", f"{__name__}:_failing_method")
     text = "[generator]\nn = 5\n[grid]\nbudget = [1.0, 2.0, 5.0, 6.0]\nmethod = ['crashy']"
     out = tmp_path / "r.csv"
-    assert main(["sweep", str(_write(tmp_path, text)), "--out", str(out), "--workers", "1"]) == 1
+    try:
+        status = main(["sweep", str(_write(tmp_path, text)), "--out", str(out), "--workers", "1"])
+    finally:
+        del METHODS["crashy"]
+    assert status == 1
     err = capsys.readouterr().err
     assert "solver crashed" in err and '"budget": 5.0' in err
     assert "2 finished runs are kept" in err

@@ -40,6 +40,7 @@ from cachetraj.caching.model import build_caching_model, check_alignment
 from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import reachable
+from cachetraj.registry import Registry
 from cachetraj.result import Result
 
 #: Relative reward-to-bound distance accepted as a proof of optimality.
@@ -73,7 +74,8 @@ def solve_caching(
     seed
         Seed of randomised steps.
     **options
-        Passed to the method (e.g. ``tour_method="greedy"``, ``starts=8``).
+        The method's own options (e.g. ``tour_method="greedy"``, ``starts=8``); one it does
+        not declare is an :class:`~cachetraj.errors.InputError`.
 
     Returns
     -------
@@ -81,12 +83,9 @@ def solve_caching(
         ``tour`` (location ids), ``cache`` (file ids, catalogue order), ``score`` = total
         reward, ``status``, and for ``exact`` a ``bound``.
     """
-    try:
-        function = CACHING_METHODS[method]
-    except KeyError:
-        choices = ", ".join(CACHING_METHODS)
-        raise ValueError(f"unknown caching method {method!r}; choose one of {choices}") from None
-    return function(instance, catalogue, time_limit=time_limit, seed=seed, **options)
+    return CACHING_METHODS.call(
+        method, instance, catalogue, time_limit=time_limit, seed=seed, **options
+    )
 
 
 def solve_exact(
@@ -128,8 +127,7 @@ def solve_exact(
         tour overran the budget in exact arithmetic: no proof) or ``infeasible``.
     """
     began = time.perf_counter()
-    if engine not in ENGINES:
-        raise ValueError(f"unknown exact engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    ENGINES.check(engine)
     method = f"exact/{engine}"
     check_alignment(instance, catalogue)
     deadline = None if time_limit is None else began + time_limit
@@ -196,7 +194,7 @@ def _solve_model(
     log: bool,
 ) -> tuple[str, float, dict]:
     """Run an engine's model-level solve; give its tour to the incumbent; status and bound."""
-    solve_model, options = ENGINES[engine](model, incumbent, warm_start)
+    solve_model, options = ENGINES.get(engine)(model, incumbent, warm_start)
     outcome = solve_model(model, time_limit=time_limit, seed=seed, verbose=log, **options)
     if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
         raise RuntimeError(f"{engine} found the joint model infeasible")
@@ -271,11 +269,15 @@ class _Incumbent:
 #: exact engines: name -> function(model, incumbent, warm_start) giving the engine's
 #: model-level solve and its options for the joint model. Each imports its solver on first
 #: use (SCIP, scipy and appsi take seconds to load).
-ENGINES = {"scip": _scip, "highs-loop": _highs_loop}
+ENGINES = Registry("exact engine", {"scip": _scip, "highs-loop": _highs_loop})
 
-CACHING_METHODS = {
-    "exact": solve_exact,
-    "alternating": alternating,
-    "most-popular": most_popular,
-    "greedy": greedy_baseline,
-}
+#: caching method name -> function(instance, catalogue, *, time_limit, seed, <options>)
+CACHING_METHODS = Registry(
+    "caching method",
+    {
+        "exact": solve_exact,
+        "alternating": alternating,
+        "most-popular": most_popular,
+        "greedy": greedy_baseline,
+    },
+)

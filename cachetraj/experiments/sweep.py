@@ -22,8 +22,10 @@ Grid parameters (:data:`PARAMETERS`): ``budget`` (minutes) replaces the instance
 ``capacity`` the cache capacity; ``files``, ``exponent`` and ``locality`` the Zipf catalogue's
 settings (a Zipf ``[caching]`` table is needed); ``n`` the generator's number of locations;
 ``seed`` seeds every generated part (the generator's locations, the Zipf catalogue) and the
-solve; ``method``, ``engine`` and ``time_limit`` choose and limit the solve. ``engine`` only
-applies to exact methods: runs that differ in it alone are one run for the others.
+solve; ``method``, ``engine`` and ``time_limit`` choose and limit the solve (methods and
+engines are checked by the registries the CLI and the Python API use: UTD ones, or the
+caching ones for a caching base). ``engine`` only applies to the ``exact`` method: runs
+that differ in it alone are one run for the others.
 
 A run's key hashes its parameters with the base (the scenario file's contents, or the
 generator and caching tables), so a results file resumes exactly the runs it holds.
@@ -46,7 +48,7 @@ from typing import Any
 
 import pandas as pd
 
-from cachetraj.errors import InputError, check_choice, check_keys
+from cachetraj.errors import InputError, check_keys
 from cachetraj.experiments.executors import Executor, make_executor
 from cachetraj.experiments.store import ResultStore, read_results, write_parquet
 
@@ -284,37 +286,23 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
         needs = PARAMETERS[key].needs
         if needs is not None and not available[needs]:
             raise InputError(f"needs {what[needs]}", source=source, field=f"grid.{key}")
-    choices = _caching_methods() if caching is not None else _utd_methods()
-    kind = "caching" if caching is not None else "UTD"
+    methods, engines = _registries(caching is not None)
     for method in grid.get("method", []):
-        check_choice(method, choices, what=f"{kind} method", field="grid.method", source=source)
-    if caching is not None and "engine" in grid:
-        raise InputError(
-            "applies to UTD exact solves; the caching methods have no engine choice",
-            source=source,
-            field="grid.engine",
-        )
-    engines = _exact_engines()
+        methods.check(method, field="grid.method", source=source)
     for engine in grid.get("engine", []):
-        check_choice(engine, engines, what="engine", field="grid.engine", source=source)
+        engines.check(engine, field="grid.engine", source=source)
 
 
-def _caching_methods() -> tuple[str, ...]:
-    from cachetraj.caching import CACHING_METHODS
+def _registries(caching: bool):
+    """The method and exact-engine registries of a caching or a UTD sweep."""
+    if caching:
+        from cachetraj.caching.solve import CACHING_METHODS, ENGINES
 
-    return tuple(CACHING_METHODS)
-
-
-def _utd_methods() -> tuple[str, ...]:
+        return CACHING_METHODS, ENGINES
     from cachetraj.methods import METHODS
-
-    return tuple(sorted(METHODS))
-
-
-def _exact_engines() -> tuple[str, ...]:
     from cachetraj.solvers.exact import ENGINES
 
-    return tuple(sorted(ENGINES))
+    return METHODS, ENGINES
 
 
 # -- one run ------------------------------------------------------------------------------

@@ -30,7 +30,7 @@ from cachetraj.paths import path_to, shortest_paths
 from cachetraj.result import Result
 
 
-def greedy(instance: Instance, *, time_limit: float | None = None, seed: int = 0, **_) -> Result:
+def greedy(instance: Instance, *, time_limit: float | None = None, seed: int = 0) -> Result:
     """The paper's greedy with the pseudo-code's utility, reward / new total time.
 
     Parameters
@@ -49,9 +49,7 @@ def greedy(instance: Instance, *, time_limit: float | None = None, seed: int = 0
     return _greedy(instance, per_total_time=True, method="greedy")
 
 
-def greedy_added(
-    instance: Instance, *, time_limit: float | None = None, seed: int = 0, **_
-) -> Result:
+def greedy_added(instance: Instance, *, time_limit: float | None = None, seed: int = 0) -> Result:
     """The paper's greedy with the text's utility, reward / added time (see :func:`greedy`)."""
     return _greedy(instance, per_total_time=False, method="greedy-added")
 

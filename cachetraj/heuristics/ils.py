@@ -63,7 +63,6 @@ def heuristic(
     max_iterations: int | None = None,
     initial: Sequence[Hashable] | None = None,
     large: bool | None = None,
-    **_,
 ) -> Result:
     """Best tour found by iterated local search within the time or iteration budget.
 

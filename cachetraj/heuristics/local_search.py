@@ -61,7 +61,7 @@ def improve(problem, limit, t, m, deadline, work, state):
         tour_ops.apply_swap(t, m, position, node, hop)
 
 
-def greedy_2opt(instance: Instance, *, time_limit: float | None = None, seed: int = 0, **_):
+def greedy_2opt(instance: Instance, *, time_limit: float | None = None, seed: int = 0):
     """The paper's greedy (pseudo-code utility), then 2-opt / Or-opt and re-insertion.
 
     The greedy tour is shortened by 2-opt and Or-opt; the freed budget is used by inserting

@@ -465,7 +465,13 @@ def solve_scip(
     seed: int = 0,
     incumbent: bool = True,
     trivial: bool = True,
-    **options: Any,
+    fractional: bool = True,
+    strengthen: bool = False,
+    tolerance: float = 0.05,
+    flow_depth: int | None = 0,
+    restart: bool = True,
+    visits_first: bool = True,
+    verbose: bool = False,
 ) -> Result:
     """Optimal UTD tour by SCIP branch-and-cut (the ``scip`` engine of ``exact``).
 
@@ -482,9 +488,8 @@ def solve_scip(
     trivial
         First try a short tour through every reachable location with a positive score: if
         it fits the budget it is optimal and no search is needed.
-    **options
-        Passed to :func:`solve_model` (``fractional``, ``strengthen``, ``tolerance``,
-        ``flow_depth``, ``restart``, ``visits_first``, ``verbose``).
+    fractional, strengthen, tolerance, flow_depth, restart, visits_first, verbose
+        Passed to :func:`solve_model` (see there).
 
     Returns
     -------
@@ -514,7 +519,19 @@ def solve_scip(
         if start_tour is not None:
             stats["incumbent_score"] = float(instance.scores[sorted(set(start_tour))].sum())
     remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
-    outcome = solve_model(model, time_limit=remaining, seed=seed, start_tour=start_tour, **options)
+    outcome = solve_model(
+        model,
+        time_limit=remaining,
+        seed=seed,
+        start_tour=start_tour,
+        fractional=fractional,
+        strengthen=strengthen,
+        tolerance=tolerance,
+        flow_depth=flow_depth,
+        restart=restart,
+        visits_first=visits_first,
+        verbose=verbose,
+    )
     stats.update(outcome["stats"])
     if outcome["status"] == "infeasible":
         return Result.infeasible(METHOD, runtime_s=elapsed(), stats=stats)

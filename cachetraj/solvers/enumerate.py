@@ -18,7 +18,7 @@ MAX_OPTIONAL = 12
 
 
 def solve_brute_force(
-    instance: Instance, *, time_limit: float | None = None, seed: int = 0, **_
+    instance: Instance, *, time_limit: float | None = None, seed: int = 0
 ) -> Result:
     """Optimal tour of a tiny instance by enumerating every subset of optional locations.
 

@@ -5,14 +5,17 @@ from __future__ import annotations
 from typing import Any
 
 from cachetraj.instance import Instance
-from cachetraj.methods import load
+from cachetraj.registry import Registry
 from cachetraj.result import Result
 
 #: engine name -> "module:function"; each engine has the signature of a method.
-ENGINES: dict[str, str] = {
-    "highs-loop": "cachetraj.solvers.highs_loop:solve_highs_loop",
-    "scip": "cachetraj.solvers.branch_and_cut:solve_scip",
-}
+ENGINES = Registry(
+    "exact engine",
+    {
+        "highs-loop": "cachetraj.solvers.highs_loop:solve_highs_loop",
+        "scip": "cachetraj.solvers.branch_and_cut:solve_scip",
+    },
+)
 
 
 def solve_exact(
@@ -37,12 +40,12 @@ def solve_exact(
         A key of :data:`ENGINES`: ``scip`` (branch-and-cut, the default) or ``highs-loop``
         (the paper's lazy re-solve loop).
     **options
-        Passed on to the engine.
+        The engine's own options; one it does not declare is an
+        :class:`~cachetraj.errors.InputError`.
 
     Returns
     -------
     Result
         The engine's result; its ``method`` reads ``exact/<engine>``.
     """
-    function = load(ENGINES, engine, "exact engine")
-    return function(instance, time_limit=time_limit, seed=seed, **options)
+    return ENGINES.call(engine, instance, time_limit=time_limit, seed=seed, **options)

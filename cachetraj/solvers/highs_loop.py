@@ -57,7 +57,6 @@ def solve_highs_loop(
     warm_start: bool = True,
     root_cuts: bool = True,
     log: bool = False,
-    **_,
 ) -> Result:
     """Solve ``instance`` exactly with the lazy subtour-cut loop on HiGHS.
 

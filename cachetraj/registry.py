@@ -1,0 +1,132 @@
+"""Named functions of one kind (methods, exact engines, caching methods), loaded on first use.
+
+A :class:`Registry` maps a name to a target, ``"module:function"`` (imported on first use, so
+that ``cachetraj --help`` does not load SCIP or numba) or the function itself. Every lookup
+and every option check raises the same :class:`~cachetraj.errors.InputError`: it names the
+kind, the unknown value, the closest known one and the choices. The CLI, the sweep parser
+and the Python API all validate through the registries, so a misspelt method, engine or
+option gives the same message from every entry point.
+
+Options are declared: a registered function takes its options as keyword-only parameters.
+:meth:`Registry.check_options` refuses any other keyword (nothing is silently ignored). A
+function that takes ``**options`` forwards them to another registry's function (``exact`` to
+its engine) and leaves the check to that registry.
+
+Adding a method is writing it and one line in its registry::
+
+    METHODS.register("my-method", "mypackage.module:my_method")
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any
+
+from cachetraj.errors import InputError, check_choice, hint
+
+#: A registry target: ``"module:function"`` or the function.
+Target = str | Callable[..., Any]
+
+
+class Registry:
+    """Names of one ``kind`` -> their functions, imported lazily.
+
+    ``name in registry``, ``iter(registry)`` (the names), ``registry[name]`` (the target)
+    and ``registry[name] = target`` work as for a dict; :meth:`get` loads the function.
+
+    Parameters
+    ----------
+    kind
+        What the names are, for messages (``"method"``, ``"exact engine"``, ...).
+    targets
+        Initial name -> target entries, in the order they are listed to users.
+    """
+
+    def __init__(self, kind: str, targets: Mapping[str, Target] | None = None):
+        self.kind = kind
+        self._targets: dict[str, Target] = dict(targets or {})
+
+    # -- the mapping: name -> target -------------------------------------------------------
+    def __contains__(self, name: object) -> bool:
+        return name in self._targets
+
+    def __getitem__(self, name: str) -> Target:
+        return self._targets[name]
+
+    def __setitem__(self, name: str, target: Target) -> None:
+        self.register(name, target)
+
+    def __delitem__(self, name: str) -> None:
+        del self._targets[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._targets)
+
+    def __len__(self) -> int:
+        return len(self._targets)
+
+    def __repr__(self) -> str:
+        return f"Registry({self.kind!r}, {self._targets!r})"
+
+    def register(self, name: str, target: Target) -> None:
+        """Add (or replace) ``name``; ``target`` is ``"module:function"`` or the function."""
+        if isinstance(target, str) and target.count(":") != 1:
+            raise ValueError(f"a registry target reads 'module:function', got {target!r}")
+        self._targets[name] = target
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The registered names, in registration order."""
+        return tuple(self._targets)
+
+    # -- validation and loading ------------------------------------------------------------
+    def check(self, name: Any, *, field: str | None = None, source: str | None = None) -> str:
+        """``name`` if registered, else :class:`InputError` naming the choices and a hint."""
+        check_choice(name, self.names, what=self.kind, field=field, source=source)
+        return name
+
+    def get(
+        self, name: Any, *, field: str | None = None, source: str | None = None
+    ) -> Callable[..., Any]:
+        """The function registered as ``name`` (imported now if named by a string)."""
+        target = self._targets[self.check(name, field=field, source=source)]
+        if callable(target):
+            return target
+        module, function = target.split(":")
+        return getattr(importlib.import_module(module), function)
+
+    def options(self, name: str) -> tuple[str, ...] | None:
+        """The keyword options ``name`` declares; ``None`` if it forwards ``**options``."""
+        parameters = inspect.signature(self.get(name)).parameters.values()
+        if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
+            return None
+        return tuple(p.name for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY)
+
+    def check_options(
+        self,
+        name: str,
+        options: Iterable[str],
+        *,
+        field: str | None = None,
+        source: str | None = None,
+    ) -> None:
+        """Refuse an option ``name`` does not declare (:class:`InputError` with a hint)."""
+        accepted = self.options(name)
+        if accepted is None:
+            return
+        for option in options:
+            if option not in accepted:
+                raise InputError(
+                    f"{self.kind} {name!r} takes no option {option!r}; "
+                    f"{hint(str(option), accepted)}its options: {', '.join(accepted) or 'none'}",
+                    source=source,
+                    field=field,
+                )
+
+    def call(self, name: str, *args: Any, **options: Any) -> Any:
+        """Check ``name`` and the options, then call ``name``'s function."""
+        function = self.get(name)
+        self.check_options(name, options)
+        return function(*args, **options)
