@@ -22,6 +22,7 @@ from cachetraj.io import Scenario, load_scenario, read_instance, read_kul, read_
 from cachetraj.methods import METHODS, solve
 from cachetraj.models import add_subtour_cut, build_utd_model
 from cachetraj.result import Result
+from cachetraj.version import __version__
 
 __all__ = [
     "BUDGET_TOL",
@@ -55,7 +56,6 @@ __all__ = [
     "read_oplib",
     "solve",
     "solve_caching",
+    "__version__",
     "zipf_catalogue",
 ]
-
-__version__ = "0.1.0"

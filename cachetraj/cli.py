@@ -49,7 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every registered subcommand."""
-    from cachetraj import __version__
+    from cachetraj.version import __version__
 
     parser = argparse.ArgumentParser(
         prog="cachetraj",
@@ -256,7 +256,7 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def _csv_ids(path: Path) -> list[str]:
-    from cachetraj.io.files import read_text
+    from cachetraj.readers import read_text
 
     rows = list(csv.DictReader(read_text(path).splitlines()))
     if not rows or "id" not in rows[0]:

@@ -26,7 +26,7 @@ from cachetraj.caching.catalogue import Catalogue
 from cachetraj.caching.zipf import zipf_catalogue
 from cachetraj.errors import InputError, check_keys
 from cachetraj.instance import Instance
-from cachetraj.io.tables import number_column, read_table
+from cachetraj.readers import number_column, read_table
 
 TABLE_KEYS = ("capacity", "capacity_fraction", "files", "popularity", "zipf")
 ZIPF_KEYS = ("files", "exponent", "locality", "seed", "sizes")

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from cachetraj.heuristics.neighbours import Neighbours, nearest_neighbours
+from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import EPS, TourData
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.result import Result
@@ -121,8 +122,6 @@ def _polish(
     max_iterations: int | None,
 ) -> tuple[np.ndarray, int]:
     """Iterated local search on the sub-instance of ``pool`` (a dense ``pool x pool`` matrix)."""
-    from cachetraj.heuristics.ils import search
-
     times = instance.metric.pairs(pool[:, None], pool[None, :])
     np.fill_diagonal(times, 0.0)
     data = TourData.of(times, instance.scores[pool], instance.budget)
@@ -149,8 +148,6 @@ def _polish_stretches(
     the tour, each pass shifted by half a window, until the deadline (one pass when
     ``max_iterations`` caps each stretch's search).
     """
-    from cachetraj.heuristics.ils import search
-
     metric, scores = instance.metric, instance.scores
     rng = np.random.default_rng(seed)
     t = tour.sequence()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from cachetraj.errors import InputError
 from cachetraj.instance import Instance
-from cachetraj.io.files import parse_number, read_text
+from cachetraj.readers import parse_number, read_text
 
 
 def read_kul(path: str | Path) -> Instance:

@@ -15,7 +15,7 @@ import numpy as np
 from cachetraj.distances import MatrixTime, Metric, TsplibDistance
 from cachetraj.errors import InputError
 from cachetraj.instance import Instance
-from cachetraj.io.files import parse_number, read_text
+from cachetraj.readers import parse_number, read_text
 
 _KEYWORD = re.compile(r"^([A-Z][A-Z0-9_]*)\s*(:?)\s*(.*)$")
 _SECTIONS = (

@@ -28,11 +28,11 @@ from typing import Any
 
 import numpy as np
 
+from cachetraj.caching.io import load_catalogue
 from cachetraj.errors import InputError, check_keys
 from cachetraj.generate import paper_instance
 from cachetraj.instance import Instance
-from cachetraj.io.files import read_text
-from cachetraj.io.tables import number_column, read_table
+from cachetraj.readers import number_column, read_table, read_text
 
 TOP_KEYS = ("name", "description", "uav", "locations", "caching")
 UAV_KEYS = ("speed_kmh", "budget_min", "start", "end")
@@ -130,9 +130,6 @@ def load_scenario(path: str | Path) -> Scenario:
     catalogue = None
     if caching is not None:
         demand = np.array(instance.scores)
-        # deferred: the caching readers build on this package's table readers
-        from cachetraj.caching.io import load_catalogue
-
         catalogue = load_catalogue(caching, path.parent, instance, demand, source)
     return Scenario(instance=instance, path=path, table=document, catalogue=catalogue)
 

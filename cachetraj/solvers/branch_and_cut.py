@@ -30,6 +30,8 @@ import numpy as np
 import pyomo.environ as pyo
 from pyscipopt import SCIP_RESULT, Conshdlr
 
+from cachetraj.heuristics.greedy import greedy
+from cachetraj.heuristics.ils import heuristic
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import build_utd_model, reachable, tour_from_values
 from cachetraj.result import Result
@@ -430,8 +432,8 @@ def _set_parameters(
     scip.setIntParam("presolving/maxrestarts", 1 if restart else 0)
     # With a heuristic tour as start these heuristics found nothing in our runs, and on
     # kroA150 (22 350 arcs) they took 12 of SCIP's 30 s.
-    for heuristic in ("farkasdiving", "randrounding", "shifting"):
-        scip.setIntParam(f"heuristics/{heuristic}/freq", -1)
+    for name in ("farkasdiving", "randrounding", "shifting"):
+        scip.setIntParam(f"heuristics/{name}/freq", -1)
     if time_limit is not None:
         scip.setRealParam("limits/time", max(0.0, time_limit))
 
@@ -565,16 +567,14 @@ def heuristic_tour(
 
     Returns instance indices, or ``None`` when neither finds a tour within the budget.
     """
-    from cachetraj.methods import solve
-
     # 25 ms per location, at most 3 s and a tenth of the time limit: on the paper's 80-node
     # instances the local search needs about 2 s to reach the optimum or come close, and a
     # weak start costs the search far more than that.
     budget = min(3.0, 0.025 * instance.n)
     if time_limit is not None:
         budget = min(budget, 0.1 * time_limit)
-    for method in ("heuristic", "greedy"):
-        found = solve(instance, method, time_limit=budget, seed=seed)
+    for method in (heuristic, greedy):
+        found = method(instance, time_limit=budget, seed=seed)
         if found.status != "infeasible":
             return [instance.index(location) for location in found.tour]
     return None

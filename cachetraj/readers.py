@@ -1,4 +1,8 @@
-"""Reading the CSV tables of a scenario with line-numbered errors."""
+"""Reading input text files and CSV tables, with errors that name the file (and the line).
+
+Data layer: the instance readers (:mod:`cachetraj.io`) and the catalogue readers
+(:mod:`cachetraj.caching.io`) both build on it.
+"""
 
 from __future__ import annotations
 
@@ -10,10 +14,37 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cachetraj.errors import InputError
-from cachetraj.io.files import read_text
 
 if TYPE_CHECKING:
     import pandas as pd
+
+
+def read_text(path: str | Path) -> str:
+    """The text of a UTF-8 file; :class:`InputError` naming the file if it cannot be read."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("file not found", source=str(path)) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, not a file", source=str(path)) from None
+    except PermissionError:
+        raise InputError("permission denied", source=str(path)) from None
+    except UnicodeDecodeError as error:
+        raise InputError(f"not a UTF-8 text file (byte {error.start})", source=str(path)) from None
+    except OSError as error:
+        raise InputError(f"cannot read: {error.strerror or error}", source=str(path)) from None
+
+
+def parse_number(token: str, *, source: str, what: str) -> float:
+    """``float(token)`` or an :class:`InputError` saying which value is not a number."""
+    try:
+        value = float(token)
+    except ValueError:
+        raise InputError(f"{what}: {token!r} is not a number", source=source) from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise InputError(f"{what}: {token!r} is not a finite number", source=source)
+    return value
 
 
 def read_table(path: Path, required: Sequence[str]) -> pd.DataFrame:
