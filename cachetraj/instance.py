@@ -195,6 +195,22 @@ class Instance:
         """Location ids of a sequence of indices."""
         return tuple(self.ids[int(k)] for k in indices)
 
+    # -- tours (instance indices); the checker (cachetraj.check) recomputes on its own ---
+    def tour_length(self, tour: Sequence[int]) -> float:
+        """Total travel time along ``tour`` (no dense matrix needed)."""
+        if len(tour) < 2:
+            return 0.0
+        stops = np.asarray(tour, dtype=int)
+        return float(np.sum(self.metric.pairs(stops[:-1], stops[1:])))
+
+    def fits(self, tour: Sequence[int]) -> bool:
+        """Whether ``tour`` is within the budget (up to :data:`BUDGET_TOL`)."""
+        return self.tour_length(tour) <= self.budget + BUDGET_TOL
+
+    def tour_score(self, tour: Sequence[int]) -> float:
+        """Summed score of the distinct locations of ``tour`` (each counted once)."""
+        return float(self.scores[sorted(set(tour))].sum()) if len(tour) else 0.0
+
     def with_budget(self, budget: float) -> Instance:
         """The same instance with another budget (the travel-time matrix is shared)."""
         return dataclasses.replace(self, budget=budget)

@@ -89,13 +89,9 @@ class Result:
         distinct locations (pass the method's own value, e.g. a caching reward, to override).
         """
         tour = [int(k) for k in tour]
-        if len(tour) >= 2:
-            steps = instance.metric.pairs(np.array(tour[:-1]), np.array(tour[1:]))
-            length = float(np.sum(steps))
-        else:
-            length = 0.0
+        length = instance.tour_length(tour)
         if score is None:
-            score = float(instance.scores[sorted(set(tour))].sum()) if tour else 0.0
+            score = instance.tour_score(tour)
         return cls(
             method=method,
             status=status,

@@ -129,8 +129,8 @@ def test_extended_model_is_respected(tiny_closed):
         sense=pyo.maximize,
     )
     outcome = solve_model(model)
-    assert outcome["status"] == "optimal"
-    tour = outcome["tour"]
+    assert outcome.status == "optimal"
+    tour = outcome.tour
     visited = set(tour)
     assert not {2, 3} <= visited
     # enumerate every set of locations the extension allows, on the same instance
@@ -141,7 +141,7 @@ def test_extended_model_is_respected(tiny_closed):
             continue
         bonus = 6 if 4 in chosen and 1 not in chosen else 0
         best = max(best, sum(tiny_closed.scores[k] for k in chosen) + bonus)
-    assert outcome["objective"] == pytest.approx(best)
+    assert outcome.objective == pytest.approx(best)
     check(tiny_closed, tiny_closed.ids_of(tour))
     assert pyo.value(model.bonus) == (1 if 4 in visited and 1 not in visited else 0)
 

@@ -9,6 +9,7 @@ from conftest import assert_matches_brute_force, tiny_instances
 from hypothesis import given, settings
 
 from cachetraj import Instance, build_utd_model, check, check_result, solve
+from cachetraj import instance as instance_module
 from cachetraj.solvers import highs_loop
 from cachetraj.solvers.enumerate import solve_brute_force
 from cachetraj.solvers.exact import ENGINES, solve_exact
@@ -64,7 +65,7 @@ def test_tours_over_budget_by_round_off_are_cut_off(tiny_closed, monkeypatch):
     # on to the optimum of the budget minus 0.01.
     optimum = solve_brute_force(tiny_closed)
     tight = tiny_closed.with_budget(optimum.length)
-    monkeypatch.setattr(highs_loop, "BUDGET_TOL", -0.01)
+    monkeypatch.setattr(instance_module, "BUDGET_TOL", -0.01)  # what Instance.fits allows
     monkeypatch.setattr(highs_loop, "greedy_tour", lambda instance: [0, 0])  # may be tight
     result = solve_highs_loop(tight)
     check_result(tight, result)
@@ -159,15 +160,15 @@ def test_model_level_loop_on_an_extended_model(tiny_closed):
         solve(tiny_closed.with_scores([0, 3, 0, 4, 2, 10]), "brute-force").score,
         solve(tiny_closed.with_scores([0, 3, 5, 0, 2, 10]), "brute-force").score,
     )
-    assert outcome["status"] == "optimal"
-    assert outcome["objective"] == pytest.approx(expected) == outcome["bound"]
-    assert not {2, 3} <= set(outcome["tour"])
-    ids = [tiny_closed.ids[i] for i in outcome["tour"]]
+    assert outcome.status == "optimal"
+    assert outcome.objective == pytest.approx(expected) == outcome.bound
+    assert not {2, 3} <= set(outcome.tour)
+    ids = [tiny_closed.ids[i] for i in outcome.tour]
     assert check(tiny_closed, ids).score == pytest.approx(expected)
-    assert {"rounds", "cuts", "nogoods", "highs_s", "root_rounds"} <= set(outcome["stats"])
+    assert {"rounds", "cuts", "nogoods", "highs_s", "root_rounds"} <= set(outcome.stats)
 
 
 def test_model_level_loop_reports_an_infeasible_model():
     instance = Instance.from_coordinates([(0, 0), (5, 0), (1, 0)], [1, 2, 3], budget=4, end=1)
     outcome = solve_model_by_cuts(build_utd_model(instance), root_cuts=False)
-    assert outcome["status"] == "infeasible" and outcome["tour"] is None
+    assert outcome.status == "infeasible" and outcome.tour is None

@@ -38,13 +38,11 @@ from cachetraj.caching.heuristics import (
 )
 from cachetraj.caching.model import build_caching_model, check_alignment
 from cachetraj.heuristics.greedy import shortest_start
-from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.instance import Instance
 from cachetraj.models.utd import reachable
 from cachetraj.registry import Registry
 from cachetraj.result import Result
-
-#: Relative reward-to-bound distance accepted as a proof of optimality.
-PROVEN = 1e-6
+from cachetraj.solvers.outcome import Incumbent, proven
 
 
 def solve_caching(
@@ -66,7 +64,8 @@ def solve_caching(
     catalogue
         Files, capacity, demand and popularity, rows in the instance's location order.
     method
-        ``exact`` (the joint model, lazy subtour cuts on HiGHS), ``alternating`` (tour/cache
+        A name in :data:`CACHING_METHODS`: ``exact`` (the joint model by an exact engine,
+        SCIP branch-and-cut by default; see the module docstring), ``alternating`` (tour/cache
         alternation), ``most-popular`` (baseline: globally most popular files, then the tour),
         ``greedy`` (the most-popular cache with the paper's greedy tour).
     time_limit
@@ -135,7 +134,7 @@ def solve_exact(
     if first is None:
         return Result.infeasible(method, runtime_s=time.perf_counter() - began)
 
-    incumbent = _Incumbent(instance, catalogue, first)
+    incumbent = _incumbent(instance, catalogue, first)
     if warm_start:
         share = None if time_limit is None else 0.1 * time_limit
         start = alternating(
@@ -148,7 +147,7 @@ def solve_exact(
         )
         incumbent.offer([instance.index(location) for location in start.tour])
     model = build_caching_model(instance, catalogue)
-    stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
+    stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.value}
     status, bound, engine_stats = _solve_model(
         engine,
         model,
@@ -163,11 +162,11 @@ def solve_exact(
         instance,
         catalogue,
         incumbent.tour,
-        incumbent.cache,
+        cache_for_tour(catalogue, incumbent.tour),
         method=method,
         status=status,
         began=began,
-        bound=incumbent.reward if status == "optimal" else max(bound, incumbent.reward),
+        bound=incumbent.value if status == "optimal" else max(bound, incumbent.value),
         stats=stats,
     )
 
@@ -179,14 +178,10 @@ def _trivial_bound(model: pyo.ConcreteModel) -> float:
     return catalogue.reward(everywhere, range(catalogue.n_files))
 
 
-def _proven(bound: float, reward: float) -> bool:
-    return bound - reward <= PROVEN * max(1.0, abs(reward))
-
-
 def _solve_model(
     engine: str,
     model: pyo.ConcreteModel,
-    incumbent: _Incumbent,
+    incumbent: Incumbent,
     *,
     time_limit: float | None,
     seed: int,
@@ -196,24 +191,24 @@ def _solve_model(
     """Run an engine's model-level solve; give its tour to the incumbent; status and bound."""
     solve_model, options = ENGINES.get(engine)(model, incumbent, warm_start)
     outcome = solve_model(model, time_limit=time_limit, seed=seed, verbose=log, **options)
-    if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
+    if outcome.status == "infeasible":  # cannot happen with a feasible incumbent
         raise RuntimeError(f"{engine} found the joint model infeasible")
-    bound = _trivial_bound(model) if outcome["bound"] is None else outcome["bound"]
+    bound = _trivial_bound(model) if outcome.bound is None else outcome.bound
     # SCIP's tour may overrun the budget within its tolerances (no proof then)
-    fits = outcome["tour"] is None or incumbent.offer(outcome["tour"])
-    stats = dict(outcome["stats"])
-    if outcome["status"] == "time_limit":
+    fits = outcome.tour is None or incumbent.offer(outcome.tour)
+    stats = dict(outcome.stats)
+    if outcome.status == "time_limit":
         return "time_limit", bound, stats
-    return ("optimal" if fits and _proven(bound, incumbent.reward) else "feasible"), bound, stats
+    return ("optimal" if fits and proven(bound, incumbent.value) else "feasible"), bound, stats
 
 
-def _scip(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
+def _scip(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.branch_and_cut import solve_model
 
     return solve_model, {"start_tour": incumbent.tour if warm_start else None}
 
 
-def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
+def _highs_loop(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.highs_loop import solve_model_by_cuts
 
     catalogue = model.catalogue
@@ -243,27 +238,13 @@ def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: boo
     }
 
 
-class _Incumbent:
-    """The best feasible (tour, cache) seen; the cache is always the tour's best."""
+def _incumbent(instance: Instance, catalogue: Catalogue, tour: Sequence[int]) -> Incumbent:
+    """The best feasible tour seen, valued with its best cache (an exact knapsack)."""
 
-    def __init__(self, instance: Instance, catalogue: Catalogue, tour: Sequence[int]):
-        self.instance, self.catalogue = instance, catalogue
-        self.tour = list(tour)
-        self.cache = cache_for_tour(catalogue, self.tour)
-        self.reward = catalogue.reward(self.tour, self.cache)
+    def reward(tour: Sequence[int]) -> float:
+        return catalogue.reward(tour, cache_for_tour(catalogue, tour))
 
-    def offer(self, tour: Sequence[int]) -> bool:
-        """Keep ``tour`` (with its best cache) if it fits and beats the incumbent; say if it
-        fits the budget in exact arithmetic."""
-        times = self.instance.times
-        length = float(sum(times[a, b] for a, b in zip(tour, tour[1:], strict=False)))
-        if length > self.instance.budget + BUDGET_TOL:
-            return False
-        cache = cache_for_tour(self.catalogue, tour)
-        reward = self.catalogue.reward(tour, cache)
-        if reward > self.reward:
-            self.tour, self.cache, self.reward = list(tour), cache, reward
-        return True
+    return Incumbent(instance, reward, tour)
 
 
 #: exact engines: name -> function(model, incumbent, warm_start) giving the engine's

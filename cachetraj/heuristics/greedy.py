@@ -60,7 +60,7 @@ def greedy_tour(instance: Instance, *, per_total_time: bool = True) -> list[int]
     tour = shortest_start(instance)
     if tour is None:
         return None
-    length = float(times[tour[:-1], tour[1:]].sum())
+    length = instance.tour_length(tour)
     candidates = instance.customers
     scores = instance.scores[candidates]
     # added[c, h]: extra time of inserting candidate c into hop h; column h is hop

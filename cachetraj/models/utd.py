@@ -9,7 +9,7 @@ Directed-flow formulation with arc variables ``x[i, j]`` and visit variables ``y
 * ``sum d[i, j] x[i, j] <= budget + MODEL_SLACK`` (the checker allows ``BUDGET_TOL``);
 * maximise ``sum score[i] y[i]`` (start and end are fixed visited; their score is constant).
 
-Subtour elimination uses the valid cut form of NOTES.md, not the paper's printed (wrong)
+Subtour elimination uses a valid cut form, not the paper's printed (wrong)
 one: for ``S`` avoiding start and end and ``k`` in ``S``,
 ``sum_{i in S, j not in S} x[i, j] >= y[k]``. They live in ``model.subtour_cuts``, empty at
 build time and filled lazily by the solvers (:func:`add_subtour_cut`).
@@ -27,6 +27,7 @@ from collections.abc import Iterable
 import numpy as np
 import pyomo.environ as pyo
 
+from cachetraj.errors import InputError
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.paths import shortest_paths
 
@@ -34,6 +35,37 @@ from cachetraj.paths import shortest_paths
 #: checker accepts by round-off (a 1e-9 hop on a zero budget) is not cut off, while the tenth
 #: left over covers the feasibility tolerance the branch-and-cut engine gives SCIP.
 MODEL_SLACK = 0.9 * BUDGET_TOL
+
+
+#: The UTD-structured model every exact engine takes: component -> what it is. A model built
+#: on :func:`build_utd_model` has them all (and may add variables, constraints, objective).
+UTD_COMPONENTS: dict[str, str] = {
+    "instance": "the Instance the model is built on",
+    "start": "the start's index",
+    "end": "the end's index",
+    "A": "the set of arcs (i, j)",
+    "x": "binary arc variables x[i, j] over A",
+    "y": "binary visit variables y[i]",
+    "arcs_out": "dict: location -> the heads of its arcs",
+    "arcs_in": "dict: location -> the tails of its arcs",
+    "subtour_cuts": "the ConstraintList subtour cuts go to",
+}
+
+
+def check_utd_model(model: pyo.ConcreteModel, *, engine: str) -> None:
+    """Refuse a model without a component of :data:`UTD_COMPONENTS`, naming what is missing.
+
+    Raises
+    ------
+    InputError
+        ``<engine> needs a UTD-structured model; it has no <component> (<what it is>)``.
+    """
+    for name, what in UTD_COMPONENTS.items():
+        if not hasattr(model, name):
+            raise InputError(
+                f"{engine} needs a UTD-structured model (see cachetraj.models.build_utd_model); "
+                f"it has no {name!r} ({what})"
+            )
 
 
 def _detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:

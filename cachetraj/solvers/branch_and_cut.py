@@ -33,9 +33,10 @@ from pyscipopt import SCIP_RESULT, Conshdlr
 from cachetraj.heuristics.greedy import greedy
 from cachetraj.heuristics.ils import heuristic
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.models.utd import build_utd_model, reachable, tour_from_values
+from cachetraj.models.utd import build_utd_model, check_utd_model, reachable, tour_from_values
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
+from cachetraj.solvers.outcome import EngineOutcome
 from cachetraj.solvers.separation import integer_subtours
 from cachetraj.solvers.translate import Translation, translate
 
@@ -289,15 +290,14 @@ def solve_model(
     restart: bool = True,
     visits_first: bool = True,
     verbose: bool = False,
-) -> dict[str, Any]:
+) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
 
     Parameters
     ----------
     model
-        A model with the components of :func:`~cachetraj.models.build_utd_model` (``x``,
-        ``y``, ``A``, ``arcs_out``, ``start``, ``end``); it may add variables, constraints
-        and its own objective.
+        A UTD-structured model (:data:`~cachetraj.models.utd.UTD_COMPONENTS`, checked on
+        entry); it may add variables, constraints and its own objective.
     time_limit
         Seconds for the translation and SCIP (``None``: no limit).
     seed
@@ -325,18 +325,19 @@ def solve_model(
 
     Returns
     -------
-    dict
+    EngineOutcome
         ``status`` (``optimal``, ``time_limit``, ``infeasible``), ``objective`` (of the
         loaded solution, Pyomo's sense), ``bound`` (SCIP's dual bound), ``tour`` (indices,
         or ``None``) and ``stats``.
     """
+    check_utd_model(model, engine="the scip engine")
     began = time.perf_counter()
     translation = translate(model)
     stats: dict[str, Any] = {"translate_s": time.perf_counter() - began}
     if time_limit is not None:
         time_limit = max(0.0, time_limit - stats["translate_s"])
     if translation.infeasible:
-        return _outcome("infeasible", stats)
+        return EngineOutcome("infeasible", stats=stats)
     scip = translation.scip
     if not verbose:
         scip.hideOutput()
@@ -370,10 +371,10 @@ def solve_model(
     )
     status = scip.getStatus()
     if status == "infeasible":
-        return _outcome("infeasible", stats)
+        return EngineOutcome("infeasible", stats=stats)
     bound = _plain_bound(scip.getDualbound(), translation)
     if scip.getNSols() == 0:
-        return _outcome("time_limit", stats, bound=bound)
+        return EngineOutcome("time_limit", bound=bound, stats=stats)
     best = scip.getBestSol()
     for var, scip_var in translation.variables.items():
         value = scip.getSolVal(best, scip_var)
@@ -382,25 +383,13 @@ def solve_model(
         var.set_value(value, skip_validation=True)
     arc_values = {arc: pyo.value(model.x[arc]) for arc in model.A}
     objective = scip.getSolObjVal(best) + translation.objective_constant
-    return _outcome(
+    return EngineOutcome(
         "optimal" if status == "optimal" else "time_limit",
-        stats,
+        tour=tour_from_values(model, arc_values),
         objective=objective,
         bound=objective if status == "optimal" else bound,
-        tour=tour_from_values(model, arc_values),
+        stats=stats,
     )
-
-
-def _outcome(
-    status: str,
-    stats: dict[str, Any],
-    *,
-    objective: float | None = None,
-    bound: float | None = None,
-    tour: list[int] | None = None,
-) -> dict[str, Any]:
-    """The dict :func:`solve_model` returns."""
-    return {"status": status, "objective": objective, "bound": bound, "tour": tour, "stats": stats}
 
 
 def _plain_bound(value: float, translation: Translation) -> float | None:
@@ -519,7 +508,7 @@ def solve_scip(
         start_tour = heuristic_tour(instance, seed=seed, time_limit=time_limit)
         stats["incumbent_s"] = elapsed()
         if start_tour is not None:
-            stats["incumbent_score"] = float(instance.scores[sorted(set(start_tour))].sum())
+            stats["incumbent_score"] = instance.tour_score(start_tour)
     remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
     outcome = solve_model(
         model,
@@ -534,23 +523,23 @@ def solve_scip(
         visits_first=visits_first,
         verbose=verbose,
     )
-    stats.update(outcome["stats"])
-    if outcome["status"] == "infeasible":
+    stats.update(outcome.stats)
+    if outcome.status == "infeasible":
         return Result.infeasible(METHOD, runtime_s=elapsed(), stats=stats)
     fallback = start_tour or [instance.start, instance.end]
-    tour = outcome["tour"] or fallback  # no solution in time: the start tour, else (s, e)
-    result = Result.from_indices(instance, tour, method=METHOD, status=outcome["status"])
-    if result.length > instance.budget + BUDGET_TOL:
+    tour = outcome.tour or fallback  # no solution in time: the start tour, else (s, e)
+    result = Result.from_indices(instance, tour, method=METHOD, status=outcome.status)
+    if not instance.fits(tour):
         # SCIP's tolerances let the tour overrun the budget by more than the checker allows:
         # no proof for the true budget, so report the start tour with SCIP's bound.
         stats["overrun_tour"] = list(tour)
         result = Result.from_indices(instance, fallback, method=METHOD, status="feasible")
     if result.status == "optimal":
         bound = result.score
-    elif outcome["bound"] is None:  # every reachable score: the bound that needs no search
+    elif outcome.bound is None:  # every reachable score: the bound that needs no search
         bound = instance.fixed_score + float(instance.scores[_optional_reachable(instance)].sum())
     else:
-        bound = max(result.score, outcome["bound"])
+        bound = max(result.score, outcome.bound)
     return _finish(result, bound, began, stats)
 
 
@@ -589,8 +578,7 @@ def visit_all_tour(instance: Instance) -> list[int] | None:
     wanted = _optional_reachable(instance) & (instance.scores > 0)
     tour = [instance.start, *np.flatnonzero(wanted).tolist(), instance.end]
     tour = _two_opt(instance.times, _nearest_neighbour(instance.times, tour))
-    length = float(instance.times[tour[:-1], tour[1:]].sum())
-    return tour if length <= instance.budget + BUDGET_TOL else None
+    return tour if instance.fits(tour) else None
 
 
 def _optional_reachable(instance: Instance) -> np.ndarray:

@@ -98,7 +98,7 @@ def solve_brute_force(
         middle.append(optional[last])
         subset, last = subset & ~(1 << last), parent[subset][last]
     tour = [s, *reversed(middle), e]
-    score = float(instance.scores[sorted(set(tour))].sum())
+    score = instance.tour_score(tour)
     return Result.from_indices(
         instance,
         tour,

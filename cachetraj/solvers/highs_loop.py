@@ -27,10 +27,17 @@ from pyomo.contrib.appsi.base import TerminationCondition
 from pyomo.contrib.appsi.solvers import Highs
 
 from cachetraj.heuristics.greedy import greedy_tour
-from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.models.utd import add_subtour_cut, build_utd_model, reachable, tour_from_values
+from cachetraj.instance import Instance
+from cachetraj.models.utd import (
+    add_subtour_cut,
+    build_utd_model,
+    check_utd_model,
+    reachable,
+    tour_from_values,
+)
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
+from cachetraj.solvers.outcome import EngineOutcome, Incumbent, proven
 from cachetraj.solvers.separation import integer_subtours
 
 METHOD = "exact/highs-loop"
@@ -43,8 +50,6 @@ HIGHS_OPTIONS = {
     "mip_feasibility_tolerance": 1e-9,
     "primal_feasibility_tolerance": 1e-9,
 }
-
-_PROVEN = 1e-6  # relative objective-to-bound distance accepted as a proof of optimality
 
 
 def solve_highs_loop(
@@ -115,16 +120,16 @@ def solve_highs_loop(
         root_cuts=root_cuts,
         verbose=log,
     )
-    stats = {**outcome["stats"], "build_s": build_s}
-    if outcome["status"] == "infeasible":
+    stats = {**outcome.stats, "build_s": build_s}
+    if outcome.status == "infeasible":
         return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began, stats=stats)
     return Result.from_indices(
         instance,
-        outcome["tour"],
+        outcome.tour,
         method=METHOD,
-        status=outcome["status"],
-        score=outcome["objective"],
-        bound=outcome["bound"],
+        status=outcome.status,
+        score=outcome.objective,
+        bound=outcome.bound,
         runtime_s=time.perf_counter() - began,
         stats=stats,
     )
@@ -144,15 +149,14 @@ def solve_model_by_cuts(
     warm_start: bool = True,
     root_cuts: bool = True,
     verbose: bool = False,
-) -> dict[str, Any]:
+) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by the lazy subtour-cut loop on HiGHS.
 
     Parameters
     ----------
     model
-        A model with the components of :func:`~cachetraj.models.utd.build_utd_model`
-        (``x``, ``y``, ``A``, ``arcs_out``, ``start``, ``end``, ``subtour_cuts``,
-        ``instance``); it may add variables, constraints and its own active objective
+        A UTD-structured model (:data:`~cachetraj.models.utd.UTD_COMPONENTS`, checked on
+        entry); it may add variables, constraints and its own active objective
         (maximised). Cuts are added to it.
     time_limit
         Seconds for the loop (``None``: no limit).
@@ -178,7 +182,7 @@ def solve_model_by_cuts(
 
     Returns
     -------
-    dict
+    EngineOutcome
         ``status`` (``optimal``: proven; ``feasible``: the last round's solution is one tour
         but does not meet the bound, with ``mip_gap`` above 0; ``time_limit``;
         ``infeasible``: HiGHS found no solution of the model), ``tour`` (the best tour seen
@@ -189,37 +193,38 @@ def solve_model_by_cuts(
         round-off), ``highs_s`` (time in those solves), and with ``root_cuts``
         ``root_rounds``, ``root_cuts``, ``root_s``.
     """
+    check_utd_model(model, engine="the highs-loop engine")
     began = time.perf_counter()
     deadline = None if time_limit is None else began + time_limit
     if cuts_per_subtour not in ("one", "all"):
         raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
     instance = model.instance
-    best = _Incumbent(instance, objective_of or _score_of(instance), start_tour)
+    best = Incumbent(instance, objective_of, start_tour)
     stats = {"rounds": 0, "cuts": 0, "nogoods": 0, "highs_s": 0.0}
 
-    def finish(status: str) -> dict[str, Any]:
+    def finish(status: str) -> EngineOutcome:
         if status == "optimal":
             final = best.value
         elif best.tour is None:
             final = None if math.isinf(bound) else bound
         else:
             final = max(bound, best.value)
-        return {
-            "status": status,
-            "tour": best.tour,
-            "objective": best.value if best.tour is not None else None,
-            "bound": final,
-            "stats": stats,
-        }
+        return EngineOutcome(
+            status,
+            tour=best.tour,
+            objective=best.value if best.tour is not None else None,
+            bound=final,
+            stats=stats,
+        )
 
-    def proven() -> bool:
-        return best.tour is not None and bound - best.value <= _PROVEN * max(1.0, abs(best.value))
+    def met() -> bool:
+        return best.tour is not None and proven(bound, best.value)
 
     if len(model.A) == 0:  # nothing in reach: the empty closed tour is the only tour
         if model.start == model.end:
             best.offer([model.start, model.end])
         return finish("optimal" if best.tour is not None else "infeasible")
-    if proven():  # the start tour visits every location in reach
+    if met():  # the start tour visits every location in reach
         return finish("optimal")
 
     solver = _persistent_highs(
@@ -231,7 +236,7 @@ def solve_model_by_cuts(
         bound = min(bound, _root_cuts(solver, model, deadline, stats))
 
     while True:
-        if proven():  # a tour met the bound: no round is needed to prove it
+        if met():  # a tour met the bound: no round is needed to prove it
             return finish("optimal")
         if deadline is not None:
             remaining = deadline - time.perf_counter()
@@ -275,40 +280,8 @@ def solve_model_by_cuts(
                 f"{len(subtours)} subtours, {stats['cuts']} cuts"
             )
         if not new_rows:
-            return finish("optimal" if proven() else "feasible")
+            return finish("optimal" if met() else "feasible")
         solver.add_constraints(new_rows)
-
-
-class _Incumbent:
-    """The best tour seen within the budget and its exact objective value."""
-
-    def __init__(
-        self,
-        instance: Instance,
-        objective_of: Callable[[Sequence[int]], float],
-        tour: Sequence[int] | None,
-    ):
-        self.instance = instance
-        self.objective_of = objective_of
-        self.tour = None if tour is None else list(tour)
-        self.value = -math.inf if tour is None else objective_of(tour)
-
-    def offer(self, tour: Sequence[int]) -> bool:
-        """Keep ``tour`` if it fits the budget and beats the incumbent; say if it fits."""
-        times = self.instance.times
-        if float(times[tour[:-1], tour[1:]].sum()) > self.instance.budget + BUDGET_TOL:
-            return False
-        value = self.objective_of(tour)
-        if self.tour is None or value > self.value:
-            self.tour, self.value = list(tour), value
-        return True
-
-
-def _score_of(instance: Instance) -> Callable[[Sequence[int]], float]:
-    def score(tour: Sequence[int]) -> float:
-        return float(instance.scores[sorted(set(tour))].sum())
-
-    return score
 
 
 def _persistent_highs(
