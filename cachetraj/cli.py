@@ -17,11 +17,11 @@ import importlib
 import json
 import math
 import sys
-import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from cachetraj import report
 from cachetraj.errors import InputError
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
@@ -130,9 +130,9 @@ def run_solve(args: argparse.Namespace) -> int:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
         print(json.dumps(_finite(record), allow_nan=False))
     else:
-        print(summary(instance, result, unit=unit))
+        print(report.summary(instance, result, unit=unit))
     if args.csv is not None:
-        write_tour_csv(args.csv, instance, result, force=args.force)
+        report.write_tour_csv(args.csv, instance, result, force=args.force)
     if args.plot is not None:
         _write_plot(args.plot, instance, result, catalogue)
     return 0
@@ -271,79 +271,6 @@ def _budget(value: float) -> float:
 
 
 # -- output ---------------------------------------------------------------------------------
-def summary(instance: Any, result: Any, *, unit: str = "") -> str:
-    """A short human-readable report of a solve."""
-    score = f"{result.score:.6g}"
-    if result.gap is not None and result.bound is not None:
-        score += f" (bound {result.bound:.6g}, gap {100 * result.gap:.2f} %)"
-    elif result.status == "optimal":
-        score += " (proven optimal)"
-    lines = [
-        (
-            "instance",
-            f"{instance.name or '(unnamed)'}: {instance.n} locations, "
-            f"{'closed tour' if instance.closed else 'path'}, "
-            f"{instance.metric.describe()}",
-        ),
-        ("method", result.method),
-        ("status", result.status),
-        ("score", score),
-        ("visited", f"{result.visited} of {instance.n} locations"),
-        ("length", f"{result.length:.6g} of {instance.budget:.6g}{unit}"),
-        ("runtime", f"{result.runtime_s:.3g} s"),
-    ]
-    tour = " -> ".join(map(str, result.tour)) if result.tour else "(none: nothing fits)"
-    lines.append(("tour", tour))
-    if result.cache is not None:
-        lines.append(("cache", ", ".join(map(str, result.cache)) or "(empty)"))
-    width = max(len(label) for label, _ in lines) + 2
-    return "\n".join(
-        textwrap.fill(
-            text,
-            width=100,
-            initial_indent=f"{label:<{width}}",
-            subsequent_indent=" " * width,
-            break_on_hyphens=False,
-        )
-        for label, text in lines
-    )
-
-
-def write_tour_csv(path: Path, instance: Any, result: Any, *, force: bool = False) -> None:
-    """Write a tour as CSV: ``order,id,x,y,score,time``.
-
-    ``score`` is what the stop adds (a location counts once, so a closed tour's return to the
-    start adds 0: the column sums to the tour's score, for a caching result to the collected
-    demand); ``time`` is the cumulative travel time on arrival. ``x``, ``y`` are empty for
-    instances without coordinates.
-    """
-    mode = "w" if force else "x"
-    try:
-        handle = path.open(mode, newline="", encoding="utf-8")
-    except FileExistsError:
-        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
-    import numpy as np
-
-    stops = [instance.index(location) for location in result.tour]
-    steps = instance.metric.pairs(np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int))
-    arrival = np.concatenate([[0.0], np.cumsum(steps)]) if stops else []
-    with handle:
-        writer = csv.writer(handle)
-        writer.writerow(["order", "id", "x", "y", "score", "time"])
-        seen: set[int] = set()
-        for order, (location, k, elapsed) in enumerate(
-            zip(result.tour, stops, arrival, strict=True)
-        ):
-            gained = 0.0 if k in seen else float(instance.scores[k])
-            seen.add(k)
-            x, y = ("", "") if instance.coords is None else instance.coords[k]
-            writer.writerow([order, location, _cell(x), _cell(y), _cell(gained), _cell(elapsed)])
-
-
-def _cell(value: Any) -> str:
-    return value if isinstance(value, str) else f"{float(value):.10g}"
-
-
 def _write_plot(path: Path, instance: Any, result: Any, catalogue: Any) -> None:
     from cachetraj.plot import plot_tour
 

@@ -13,6 +13,20 @@ from cachetraj.instance import Instance
 Status = Literal["optimal", "feasible", "time_limit", "infeasible"]
 STATUSES: tuple[str, ...] = ("optimal", "feasible", "time_limit", "infeasible")
 
+#: Columns of :meth:`Result.to_row`: a sweep's results file holds them after the run's key
+#: and parameters (``method`` among those).
+ROW_COLUMNS: tuple[str, ...] = (
+    "status",
+    "score",
+    "bound",
+    "gap",
+    "length",
+    "visited",
+    "cache",
+    "tour",
+    "runtime_s",
+)
+
 
 @dataclass(frozen=True)
 class Result:
@@ -129,6 +143,45 @@ class Result:
             "cache": None if self.cache is None else [_plain(k) for k in self.cache],
             "stats": {key: _plain(value) for key, value in self.stats.items()},
         }
+
+    def to_row(self) -> dict[str, Any]:
+        """The result as a results-file row: the :data:`ROW_COLUMNS`, plain values."""
+        return {
+            "status": self.status,
+            "score": float(self.score),
+            "bound": None if self.bound is None else float(self.bound),
+            "gap": self.gap,
+            "length": float(self.length),
+            "visited": self.visited,
+            "cache": None if self.cache is None else list(self.cache),
+            "tour": list(self.tour),
+            "runtime_s": float(self.runtime_s),
+        }
+
+    @classmethod
+    def from_row(cls, row: Mapping[str, Any]) -> Result:
+        """The result a row records (:meth:`to_row` plus ``method``; a pandas row works, its
+        NaN cells read as missing). ``stats`` are not recorded in rows."""
+
+        def value(name: str) -> Any:
+            item = row.get(name)
+            return None if _missing(item) else item
+
+        cache = value("cache")
+        return cls(
+            method=str(row["method"]),
+            status=row["status"],
+            tour=tuple(value("tour") or ()),
+            score=float(row["score"]),
+            length=float(row["length"]),
+            bound=value("bound"),
+            runtime_s=float(row.get("runtime_s", 0.0)),
+            cache=None if cache is None else tuple(cache),
+        )
+
+
+def _missing(value: Any) -> bool:
+    return value is None or (isinstance(value, float) and np.isnan(value))
 
 
 def _plain(value: Any) -> Any:

@@ -17,9 +17,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cachetraj import Instance, check, check_result, paper_instance
+from cachetraj.heuristics.construct import visit_all_tour
 from cachetraj.io import read_instance
 from cachetraj.models import build_utd_model
-from cachetraj.solvers.branch_and_cut import solve_model, solve_scip, visit_all_tour
+from cachetraj.solvers.branch_and_cut import solve_model, solve_scip
 from cachetraj.solvers.enumerate import solve_brute_force
 from cachetraj.solvers.exact import ENGINES, solve_exact
 from cachetraj.solvers.fractional import fractional_subtours

@@ -12,23 +12,8 @@ from cachetraj.result import Result
 
 
 def result_from_row(row: Mapping[str, Any] | pd.Series) -> Result:
-    """The :class:`Result` a results row records (tour and cache as ids)."""
-
-    def value(name: str) -> Any:
-        item = row.get(name)
-        return None if item is None or (isinstance(item, float) and np.isnan(item)) else item
-
-    cache = value("cache")
-    return Result(
-        method=str(row["method"]),
-        status=row["status"],
-        tour=tuple(value("tour") or ()),
-        score=float(row["score"]),
-        length=float(row["length"]),
-        bound=value("bound"),
-        runtime_s=float(row.get("runtime_s", 0.0)),
-        cache=None if cache is None else tuple(cache),
-    )
+    """The :class:`Result` a results row records (:meth:`Result.from_row`)."""
+    return Result.from_row(row)
 
 
 def method_gain(

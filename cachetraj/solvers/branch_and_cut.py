@@ -30,10 +30,9 @@ import numpy as np
 import pyomo.environ as pyo
 from pyscipopt import SCIP_RESULT, Conshdlr
 
-from cachetraj.heuristics.greedy import greedy
-from cachetraj.heuristics.ils import heuristic
+from cachetraj.heuristics.construct import heuristic_start, optional_reachable, visit_all_tour
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.models.utd import build_utd_model, check_utd_model, reachable, tour_from_values
+from cachetraj.models.utd import build_utd_model, check_utd_model, tour_from_values
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome
@@ -505,7 +504,7 @@ def solve_scip(
     model = build_utd_model(instance)
     start_tour = None
     if incumbent:
-        start_tour = heuristic_tour(instance, seed=seed, time_limit=time_limit)
+        start_tour = heuristic_start(instance, seed=seed, time_limit=time_limit)
         stats["incumbent_s"] = elapsed()
         if start_tour is not None:
             stats["incumbent_score"] = instance.tour_score(start_tour)
@@ -537,7 +536,7 @@ def solve_scip(
     if result.status == "optimal":
         bound = result.score
     elif outcome.bound is None:  # every reachable score: the bound that needs no search
-        bound = instance.fixed_score + float(instance.scores[_optional_reachable(instance)].sum())
+        bound = instance.fixed_score + float(instance.scores[optional_reachable(instance)].sum())
     else:
         bound = max(result.score, outcome.bound)
     return _finish(result, bound, began, stats)
@@ -547,78 +546,3 @@ def _finish(result: Result, bound: float, began: float, stats: dict) -> Result:
     return dataclasses.replace(
         result, bound=bound, runtime_s=time.perf_counter() - began, stats=stats
     )
-
-
-def heuristic_tour(
-    instance: Instance, *, seed: int = 0, time_limit: float | None = None
-) -> list[int] | None:
-    """A start tour: the ``heuristic`` method's, or the greedy's if that finds none.
-
-    Returns instance indices, or ``None`` when neither finds a tour within the budget.
-    """
-    # 25 ms per location, at most 3 s and a tenth of the time limit: on the paper's 80-node
-    # instances the local search needs about 2 s to reach the optimum or come close, and a
-    # weak start costs the search far more than that.
-    budget = min(3.0, 0.025 * instance.n)
-    if time_limit is not None:
-        budget = min(budget, 0.1 * time_limit)
-    for method in (heuristic, greedy):
-        found = method(instance, time_limit=budget, seed=seed)
-        if found.status != "infeasible":
-            return [instance.index(location) for location in found.tour]
-    return None
-
-
-def visit_all_tour(instance: Instance) -> list[int] | None:
-    """A tour through every reachable location with a positive score, if one fits the budget.
-
-    The tour is built by nearest neighbour and improved by 2-opt; a ``None`` only means this
-    quick tour is too long, not that no such tour exists.
-    """
-    wanted = _optional_reachable(instance) & (instance.scores > 0)
-    tour = [instance.start, *np.flatnonzero(wanted).tolist(), instance.end]
-    tour = _two_opt(instance.times, _nearest_neighbour(instance.times, tour))
-    return tour if instance.fits(tour) else None
-
-
-def _optional_reachable(instance: Instance) -> np.ndarray:
-    mask = reachable(instance)
-    mask[[instance.start, instance.end]] = False
-    return mask
-
-
-def _nearest_neighbour(times: np.ndarray, tour: list[int]) -> list[int]:
-    """Reorder the inner locations of ``tour`` by nearest neighbour from its first one."""
-    todo = list(tour[1:-1])
-    order = [tour[0]]
-    while todo:
-        here = order[-1]
-        nxt = min(range(len(todo)), key=lambda p: times[here, todo[p]])
-        order.append(todo.pop(nxt))
-    return [*order, tour[-1]]
-
-
-def _two_opt(times: np.ndarray, tour: list[int]) -> list[int]:
-    """First-improvement 2-opt with fixed ends (symmetric or not: reversals are re-summed)."""
-    route = np.array(tour)
-    improved = True
-    while improved:
-        improved = False
-        for a in range(len(route) - 3):
-            # reverse route[a+1 .. b] for every b: compare hop (a, a+1) + (b, b+1) exchanges
-            b = np.arange(a + 2, len(route) - 1)
-            old = times[route[a], route[a + 1]] + times[route[b], route[b + 1]]
-            new = times[route[a], route[b]] + times[route[a + 1], route[b + 1]]
-            gains = old - new
-            best = int(np.argmax(gains))
-            if gains[best] > 1e-12:
-                candidate = route.copy()
-                candidate[a + 1 : b[best] + 1] = route[a + 1 : b[best] + 1][::-1]
-                if _length(times, candidate) < _length(times, route) - 1e-12:
-                    route = candidate
-                    improved = True
-    return route.tolist()
-
-
-def _length(times: np.ndarray, route: np.ndarray) -> float:
-    return float(times[route[:-1], route[1:]].sum())
