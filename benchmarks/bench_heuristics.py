@@ -5,10 +5,10 @@ total time; ``greedy-added``: reward / added time), ``greedy-2opt``, the iterate
 search ``heuristic`` and, if installed, PyVRP 0.14 set up as an orienteering solver
 (``/work/shared/PEERS.md``); the last two get the same time, ``--runs`` times per instance
 with distinct seeds (one run per instance is too noisy to compare mean gaps of a tenth of a
-percent). Gaps are measured against the optimum of the exact solver (SCIP branch-and-cut if
-available, else the HiGHS loop), cached in a CSV so reruns are cheap. Instances whose
-optimum is not proven are measured against the best score known (the exact solver's tour or
-any heuristic's) and counted apart.
+percent). Gaps are measured against the optimum of the exact solver (SCIP branch-and-cut),
+cached in a CSV so reruns are cheap. Instances whose optimum is not proven are measured
+against the best score known (the exact solver's tour or any heuristic's) and counted
+apart.
 
 ``--oplib`` instead runs the OPLib instances of ``../shared/benchmarks/op`` (``--min-nodes``
 and up) against their published values: proven optima, or best known (counted apart).
@@ -100,10 +100,8 @@ def pyvrp_solve(instance: Instance, time_limit: float, seed: int):
 
 
 def exact_engine() -> str:
-    """The fastest exact engine present."""
-    from cachetraj.solvers.exact import ENGINES
-
-    return "scip" if "scip" in ENGINES else "highs-loop"
+    """The fastest exact engine (SCIP is a required dependency)."""
+    return "scip"
 
 
 def load_optima(path: Path) -> dict[tuple[int, int, float], dict]:

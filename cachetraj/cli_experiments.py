@@ -1,7 +1,8 @@
 """The ``sweep`` and ``reproduce`` subcommands of the ``cachetraj`` CLI.
 
-:func:`register` adds them to the main parser's subparsers; each sets ``func`` to a handler
-that takes the parsed arguments and returns the exit status.
+:func:`add_sweep_command` and :func:`add_reproduce_command` (listed in
+:data:`cachetraj.cli.COMMANDS`) add them to the main parser's subparsers; each sets ``run``
+to a handler that takes the parsed arguments and returns the exit status.
 """
 
 from __future__ import annotations
@@ -56,9 +57,7 @@ def add_reproduce_command(subparsers: argparse._SubParsersAction) -> None:
         default=7200.0,
         help="seconds per exact solve (default 7200, the paper's cap)",
     )
-    reproduce.add_argument(
-        "--engine", help="exact engine (default: scip, the branch-and-cut, where installed)"
-    )
+    reproduce.add_argument("--engine", help="exact engine (default: scip, the branch-and-cut)")
     reproduce.add_argument(
         "--greedy",
         choices=("greedy", "greedy-added"),
@@ -186,10 +185,8 @@ def _execute(sweep, out: Path, args: argparse.Namespace):
         return None
 
 
-def _engine(engine: str | None) -> str | None:
-    """The exact engine to use: the one asked for, else the fastest registered one."""
+def _engine(engine: str | None) -> str:
+    """The exact engine to use: the one asked for, else the fastest."""
     from cachetraj.solvers.exact import ENGINES
 
-    if engine is None:
-        return FASTEST_ENGINE if FASTEST_ENGINE in ENGINES else None
-    return ENGINES.check(engine, field="--engine")
+    return FASTEST_ENGINE if engine is None else ENGINES.check(engine, field="--engine")
