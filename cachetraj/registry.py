@@ -19,6 +19,7 @@ Adding a method is writing it and one line in its registry::
 
 from __future__ import annotations
 
+import functools
 import importlib
 import inspect
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -99,10 +100,7 @@ class Registry:
 
     def options(self, name: str) -> tuple[str, ...] | None:
         """The keyword options ``name`` declares; ``None`` if it forwards ``**options``."""
-        parameters = inspect.signature(self.get(name)).parameters.values()
-        if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
-            return None
-        return tuple(p.name for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY)
+        return _declared(self.get(name))
 
     def check_options(
         self,
@@ -130,3 +128,14 @@ class Registry:
         function = self.get(name)
         self.check_options(name, options)
         return function(*args, **options)
+
+
+@functools.cache
+def _declared(function: Callable[..., Any]) -> tuple[str, ...] | None:
+    """Keyword-only parameters of ``function`` (``None`` if it takes ``**options``), worked
+    out once per function (``inspect.signature`` on every call cost a few per cent of a
+    greedy solve at 50 locations)."""
+    parameters = inspect.signature(function).parameters.values()
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters):
+        return None
+    return tuple(p.name for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY)
