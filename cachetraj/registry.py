@@ -107,13 +107,19 @@ class Registry:
         name: str,
         options: Iterable[str],
         *,
+        also: Iterable[str] = (),
         field: str | None = None,
         source: str | None = None,
     ) -> None:
-        """Refuse an option ``name`` does not declare (:class:`InputError` with a hint)."""
-        accepted = self.options(name)
-        if accepted is None:
+        """Refuse an option ``name`` does not declare (:class:`InputError` with a hint).
+
+        ``also``: options the caller forwarding to ``name`` takes itself (``exact``'s
+        ``engine``), listed and hinted with the function's own.
+        """
+        declared = self.options(name)
+        if declared is None:
             return
+        accepted = (*also, *declared)
         for option in options:
             if option not in accepted:
                 raise InputError(

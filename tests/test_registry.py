@@ -71,6 +71,9 @@ def test_python_api_refuses_an_unknown_option_of_every_method(tiny_closed, metho
 def test_exact_refuses_an_unknown_engine_option(tiny_closed, engine):
     with pytest.raises(InputError, match=f"exact engine '{engine}' takes no option 'lgo'"):
         ct.solve(tiny_closed, "exact", engine=engine, lgo=True)
+    with pytest.raises(InputError, match="no option 'engin'; did you mean 'engine'?") as e:
+        ct.solve(tiny_closed, "exact", engin=engine)
+    assert "its options: engine, time_limit, seed" in str(e.value)
 
 
 def _codesign():

@@ -48,4 +48,6 @@ def solve_exact(
     Result
         The engine's result; its ``method`` reads ``exact/<engine>``.
     """
-    return ENGINES.call(engine, instance, time_limit=time_limit, seed=seed, **options)
+    function = ENGINES.get(engine)
+    ENGINES.check_options(engine, options, also=("engine",))
+    return function(instance, time_limit=time_limit, seed=seed, **options)
