@@ -17,12 +17,12 @@ import importlib
 import json
 import math
 import sys
-import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cachetraj.errors import InputError, check_choice
+from cachetraj import report
+from cachetraj.errors import InputError
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
@@ -49,7 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every registered subcommand."""
-    from cachetraj import __version__
+    from cachetraj.version import __version__
 
     parser = argparse.ArgumentParser(
         prog="cachetraj",
@@ -130,9 +130,9 @@ def run_solve(args: argparse.Namespace) -> int:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
         print(json.dumps(_finite(record), allow_nan=False))
     else:
-        print(summary(instance, result, unit=unit))
+        print(report.summary(instance, result, unit=unit))
     if args.csv is not None:
-        write_tour_csv(args.csv, instance, result, force=args.force)
+        report.write_tour_csv(args.csv, instance, result, force=args.force)
     if args.plot is not None:
         _write_plot(args.plot, instance, result, catalogue)
     return 0
@@ -149,13 +149,13 @@ def _load(path: Path) -> tuple[Any, Any, str]:
 
 
 def _solver(args: argparse.Namespace, catalogue: Any):
-    """The solve to run, with the method (and engine) checked before any work starts."""
+    """The solve to run, with the method, its options and the engine checked before any work
+    starts (by the same registries as the Python API and the sweeps)."""
+    options = {} if args.engine is None else {"engine": args.engine}
     if catalogue is not None:
-        from cachetraj.caching import CACHING_METHODS, solve_caching
-        from cachetraj.caching.solve import ENGINES as CACHING_ENGINES
+        from cachetraj.caching.solve import CACHING_METHODS, ENGINES, solve_caching
 
-        check_choice(args.method, tuple(CACHING_METHODS), what="caching method", field="--method")
-        options = _engine_option(args, CACHING_ENGINES)
+        _check_method(args, CACHING_METHODS, ENGINES, options)
 
         def solver(instance):
             return solve_caching(
@@ -172,8 +172,7 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     from cachetraj.methods import METHODS, solve
     from cachetraj.solvers.exact import ENGINES
 
-    check_choice(args.method, tuple(METHODS), what="method", field="--method")
-    options = _engine_option(args, ENGINES)
+    _check_method(args, METHODS, ENGINES, options)
 
     def solver(instance):
         return solve(instance, args.method, time_limit=args.time_limit, seed=args.seed, **options)
@@ -181,16 +180,12 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     return solver
 
 
-def _engine_option(args: argparse.Namespace, engines: Any) -> dict[str, Any]:
-    """``{"engine": name}`` for ``--engine`` (none without it); only ``exact`` takes one."""
-    if args.engine is None:
-        return {}
-    if args.method != "exact":
-        raise InputError(
-            f"only the exact method takes an engine, not {args.method!r}", field="--engine"
-        )
-    check_choice(args.engine, tuple(engines), what="exact engine", field="--engine")
-    return {"engine": args.engine}
+def _check_method(args: argparse.Namespace, methods: Any, engines: Any, options: dict) -> None:
+    """``--method`` registered, ``--engine`` (if given) an option it takes and registered."""
+    methods.check(args.method, field="--method")
+    methods.check_options(args.method, options, field="--engine")
+    if args.engine is not None:
+        engines.check(args.engine, field="--engine")
 
 
 def _check_output(path: Path, force: bool) -> None:
@@ -261,7 +256,7 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def _csv_ids(path: Path) -> list[str]:
-    from cachetraj.io.files import read_text
+    from cachetraj.readers import read_text
 
     rows = list(csv.DictReader(read_text(path).splitlines()))
     if not rows or "id" not in rows[0]:
@@ -276,79 +271,6 @@ def _budget(value: float) -> float:
 
 
 # -- output ---------------------------------------------------------------------------------
-def summary(instance: Any, result: Any, *, unit: str = "") -> str:
-    """A short human-readable report of a solve."""
-    score = f"{result.score:.6g}"
-    if result.gap is not None and result.bound is not None:
-        score += f" (bound {result.bound:.6g}, gap {100 * result.gap:.2f} %)"
-    elif result.status == "optimal":
-        score += " (proven optimal)"
-    lines = [
-        (
-            "instance",
-            f"{instance.name or '(unnamed)'}: {instance.n} locations, "
-            f"{'closed tour' if instance.closed else 'path'}, "
-            f"{instance.metric.describe()}",
-        ),
-        ("method", result.method),
-        ("status", result.status),
-        ("score", score),
-        ("visited", f"{result.visited} of {instance.n} locations"),
-        ("length", f"{result.length:.6g} of {instance.budget:.6g}{unit}"),
-        ("runtime", f"{result.runtime_s:.3g} s"),
-    ]
-    tour = " -> ".join(map(str, result.tour)) if result.tour else "(none: nothing fits)"
-    lines.append(("tour", tour))
-    if result.cache is not None:
-        lines.append(("cache", ", ".join(map(str, result.cache)) or "(empty)"))
-    width = max(len(label) for label, _ in lines) + 2
-    return "\n".join(
-        textwrap.fill(
-            text,
-            width=100,
-            initial_indent=f"{label:<{width}}",
-            subsequent_indent=" " * width,
-            break_on_hyphens=False,
-        )
-        for label, text in lines
-    )
-
-
-def write_tour_csv(path: Path, instance: Any, result: Any, *, force: bool = False) -> None:
-    """Write a tour as CSV: ``order,id,x,y,score,time``.
-
-    ``score`` is what the stop adds (a location counts once, so a closed tour's return to the
-    start adds 0: the column sums to the tour's score, for a caching result to the collected
-    demand); ``time`` is the cumulative travel time on arrival. ``x``, ``y`` are empty for
-    instances without coordinates.
-    """
-    mode = "w" if force else "x"
-    try:
-        handle = path.open(mode, newline="", encoding="utf-8")
-    except FileExistsError:
-        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
-    import numpy as np
-
-    stops = [instance.index(location) for location in result.tour]
-    steps = instance.metric.pairs(np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int))
-    arrival = np.concatenate([[0.0], np.cumsum(steps)]) if stops else []
-    with handle:
-        writer = csv.writer(handle)
-        writer.writerow(["order", "id", "x", "y", "score", "time"])
-        seen: set[int] = set()
-        for order, (location, k, elapsed) in enumerate(
-            zip(result.tour, stops, arrival, strict=True)
-        ):
-            gained = 0.0 if k in seen else float(instance.scores[k])
-            seen.add(k)
-            x, y = ("", "") if instance.coords is None else instance.coords[k]
-            writer.writerow([order, location, _cell(x), _cell(y), _cell(gained), _cell(elapsed)])
-
-
-def _cell(value: Any) -> str:
-    return value if isinstance(value, str) else f"{float(value):.10g}"
-
-
 def _write_plot(path: Path, instance: Any, result: Any, catalogue: Any) -> None:
     from cachetraj.plot import plot_tour
 

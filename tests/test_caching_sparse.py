@@ -115,13 +115,15 @@ def _instance(n: int, seed: int = 3, budget: float = 4.0) -> Instance:
     ],
 )
 def test_heuristics_sparse_equal_dense(monkeypatch, seed, method, options):
-    from cachetraj.caching import heuristics
+    from cachetraj.caching import planning
 
     def capped(instance, method, **kwargs):  # iteration-capped: the same tours on both
         kwargs.pop("time_limit", None)
-        return solve(instance, method, max_iterations=20, **kwargs)
+        if method == "heuristic":
+            kwargs["max_iterations"] = 20
+        return solve(instance, method, **kwargs)
 
-    monkeypatch.setattr(heuristics, "solve", capped)
+    monkeypatch.setattr(planning, "solve", capped)
     instance = _instance(12, seed)
     dense = zipf_catalogue(instance, files=15, locality=0.5, capacity_fraction=0.2, seed=seed)
     rng = np.random.default_rng(seed)
@@ -150,8 +152,8 @@ def test_exact_sparse_equals_dense():
         demand=instance.scores,
         capacity=dense.capacity,
     )
-    assert len(build_caching_model(instance, sparse).SERVED) == len(
-        build_caching_model(instance, dense).SERVED
+    assert len(build_caching_model(instance, sparse, rewards="pairs").SERVED) == len(
+        build_caching_model(instance, dense, rewards="pairs").SERVED
     )
     a = solve_caching(instance, dense)
     b = solve_caching(instance, sparse)

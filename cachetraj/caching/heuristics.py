@@ -28,79 +28,17 @@ from collections.abc import Sequence
 import numpy as np
 
 from cachetraj.caching.catalogue import Catalogue
-from cachetraj.caching.knapsack import best_cache
+from cachetraj.caching.large import is_large, large_alternating, large_most_popular
 from cachetraj.caching.model import check_alignment
+from cachetraj.caching.planning import (
+    cache_for_tour,
+    caching_result,
+    default_tour_method,
+    plan_tour,
+    popular_cache,
+)
 from cachetraj.instance import Instance
-from cachetraj.methods import METHODS, solve
 from cachetraj.result import Result
-
-#: UTD methods that accept a starting tour (option ``initial``, location ids).
-WARM_STARTABLE = frozenset({"heuristic"})
-
-
-def default_tour_method() -> str:
-    """The UTD method the caching heuristics plan tours with: the project's best heuristic
-    (``heuristic``) where registered, else the paper's ``greedy``."""
-    return "heuristic" if "heuristic" in METHODS else "greedy"
-
-
-def plan_tour(
-    instance: Instance,
-    catalogue: Catalogue,
-    cache: Sequence[int],
-    *,
-    tour_method: str,
-    time_limit: float | None = None,
-    seed: int = 0,
-    initial: Sequence[int] | None = None,
-) -> list[int] | None:
-    """Tour (instance indices) for the rewards of ``cache``, or ``None`` if no tour fits.
-
-    ``initial`` (a feasible tour, indices) is the starting tour of methods that take one
-    (:data:`WARM_STARTABLE`) and ignored by the others.
-    """
-    scored = instance.with_scores(catalogue.location_rewards(cache))
-    options = {}
-    if initial is not None and tour_method in WARM_STARTABLE:
-        options["initial"] = instance.ids_of(initial)
-    result = solve(scored, tour_method, time_limit=time_limit, seed=seed, **options)
-    if result.status == "infeasible":
-        return None
-    return [instance.index(location) for location in result.tour]
-
-
-def cache_for_tour(catalogue: Catalogue, tour: Sequence[int]) -> list[int]:
-    """The best cache (file indices) for a tour: an exact knapsack."""
-    return best_cache(catalogue.file_values(tour), catalogue.sizes, catalogue.capacity)
-
-
-def popular_cache(catalogue: Catalogue) -> list[int]:
-    """The cache of highest global request mass ``sum_i demand_i P[i, f]`` that fits."""
-    return best_cache(catalogue.weights.sum(axis=0), catalogue.sizes, catalogue.capacity)
-
-
-def caching_result(
-    instance: Instance,
-    catalogue: Catalogue,
-    tour: Sequence[int],
-    cache: Sequence[int],
-    *,
-    method: str,
-    status: str,
-    began: float,
-    **fields,
-) -> Result:
-    """Result of a (tour, cache) pair: score = its reward, ``cache`` = its file ids."""
-    return Result.from_indices(
-        instance,
-        tour,
-        method=method,
-        status=status,
-        score=catalogue.reward(tour, cache),
-        cache=catalogue.files_of(cache),
-        runtime_s=time.perf_counter() - began,
-        **fields,
-    )
 
 
 def most_popular(
@@ -131,9 +69,7 @@ def most_popular(
     """
     began = time.perf_counter()
     check_alignment(instance, catalogue)
-    if large or (large is None and _is_large(instance, catalogue)):
-        from cachetraj.caching.large import large_most_popular
-
+    if large or (large is None and is_large(instance, catalogue)):
         return large_most_popular(
             instance,
             catalogue,
@@ -214,9 +150,7 @@ def alternating(
     """
     began = time.perf_counter()
     check_alignment(instance, catalogue)
-    if large or (large is None and _is_large(instance, catalogue)):
-        from cachetraj.caching.large import large_alternating
-
+    if large or (large is None and is_large(instance, catalogue)):
         return large_alternating(
             instance,
             catalogue,
@@ -281,12 +215,6 @@ def alternating(
         began=began,
         stats={"starts": starts, "rounds": rounds, "tour_method": tour_method},
     )
-
-
-def _is_large(instance: Instance, catalogue: Catalogue) -> bool:
-    from cachetraj.caching.large import is_large
-
-    return is_large(instance, catalogue)
 
 
 def _random_cache(catalogue: Catalogue, rng: np.random.Generator) -> list[int]:

@@ -39,6 +39,7 @@ import numpy as np
 
 from cachetraj.caching.catalogue import CAPACITY_TOL, Catalogue
 from cachetraj.caching.knapsack import _branch_and_bound, _dp_fits, best_cache
+from cachetraj.caching.planning import caching_result, default_tour_method, plan_tour
 from cachetraj.instance import Instance
 from cachetraj.result import Result
 
@@ -167,7 +168,6 @@ def large_most_popular(
 ) -> Result:
     """The most popular cache, then one tour search with the whole time (default
     :data:`DEFAULT_TIME_LIMIT`)."""
-    from cachetraj.caching.heuristics import caching_result, default_tour_method, plan_tour
 
     began = time.perf_counter()
     limit = DEFAULT_TIME_LIMIT if time_limit is None else time_limit
@@ -220,7 +220,6 @@ def large_alternating(
     Other options of the small-instance alternation (``starts``, ``tour_time_limit``) are
     accepted and ignored.
     """
-    from cachetraj.caching.heuristics import caching_result, default_tour_method, plan_tour
 
     began = time.perf_counter()
     limit = DEFAULT_TIME_LIMIT if time_limit is None else time_limit

@@ -60,7 +60,7 @@ def build_caching_model(
     catalogue: Catalogue,
     *,
     rewards: Literal["location", "pairs"] = "location",
-    dominance: bool = True,
+    dominance: bool = False,
 ) -> pyo.ConcreteModel:
     """Build the joint model of ``instance`` and ``catalogue`` (see the module docstring).
 

@@ -24,10 +24,11 @@ import time
 import numpy as np
 
 from cachetraj.caching.catalogue import Catalogue
-from cachetraj.caching.heuristics import cache_for_tour, caching_result, popular_cache
 from cachetraj.caching.model import check_alignment
+from cachetraj.caching.planning import cache_for_tour, caching_result, popular_cache
 from cachetraj.heuristics.greedy import shortest_start
-from cachetraj.heuristics.ils import search, warm_up
+from cachetraj.heuristics.ils import warm_up
+from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import Instance
 from cachetraj.models.utd import reachable

@@ -42,12 +42,12 @@ from cachetraj.caching.model import build_caching_model, check_alignment, start_
 from cachetraj.caching.search import joint
 from cachetraj.caching.separation import RewardSeparator
 from cachetraj.heuristics.greedy import shortest_start
-from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.instance import Instance
 from cachetraj.models.utd import reachable
+from cachetraj.registry import Registry
 from cachetraj.result import Result
+from cachetraj.solvers.outcome import Incumbent, proven
 
-#: Relative reward-to-bound distance accepted as a proof of optimality.
-PROVEN = 1e-6
 #: Seconds of the ``joint`` heuristic that gives the exact solve its first incumbent.
 START_TIME = 1.0
 
@@ -71,17 +71,18 @@ def solve_caching(
     catalogue
         Files, capacity, demand and popularity, rows in the instance's location order.
     method
-        ``exact`` (the joint model by branch-and-cut, engine ``scip`` by default),
-        ``joint`` (iterated cache perturbation with compiled tour search, the best
-        heuristic), ``alternating`` (tour/cache alternation), ``most-popular`` (baseline:
-        globally most popular files, then the tour), ``greedy`` (the most-popular cache
-        with the paper's greedy tour).
+        A name in :data:`CACHING_METHODS`: ``exact`` (the joint model by an exact engine,
+        SCIP branch-and-cut by default; see the module docstring), ``joint`` (iterated cache
+        perturbation with compiled tour search, the best heuristic), ``alternating``
+        (tour/cache alternation), ``most-popular`` (baseline: globally most popular files,
+        then the tour), ``greedy`` (the most-popular cache with the paper's greedy tour).
     time_limit
         Wall-clock seconds for the whole solve; ``None``: no limit.
     seed
         Seed of randomised steps.
     **options
-        Passed to the method (e.g. ``tour_method="greedy"``, ``starts=8``).
+        The method's own options (e.g. ``tour_method="greedy"``, ``starts=8``); one it does
+        not declare is an :class:`~cachetraj.errors.InputError`.
 
     Returns
     -------
@@ -89,12 +90,9 @@ def solve_caching(
         ``tour`` (location ids), ``cache`` (file ids, catalogue order), ``score`` = total
         reward, ``status``, and for ``exact`` a ``bound``.
     """
-    try:
-        function = CACHING_METHODS[method]
-    except KeyError:
-        choices = ", ".join(CACHING_METHODS)
-        raise ValueError(f"unknown caching method {method!r}; choose one of {choices}") from None
-    return function(instance, catalogue, time_limit=time_limit, seed=seed, **options)
+    return CACHING_METHODS.call(
+        method, instance, catalogue, time_limit=time_limit, seed=seed, **options
+    )
 
 
 def solve_exact(
@@ -107,7 +105,7 @@ def solve_exact(
     warm_start: bool = True,
     start_tour_method: str | None = None,
     rewards: str = "location",
-    dominance: bool = True,
+    dominance: bool = False,
     log: bool = False,
 ) -> Result:
     """Optimal tour and cache of the joint model (see the module docstring).
@@ -146,8 +144,7 @@ def solve_exact(
         tour overran the budget in exact arithmetic: no proof) or ``infeasible``.
     """
     began = time.perf_counter()
-    if engine not in ENGINES:
-        raise ValueError(f"unknown exact engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    ENGINES.check(engine)
     method = f"exact/{engine}"
     check_alignment(instance, catalogue)
     deadline = None if time_limit is None else began + time_limit
@@ -155,7 +152,7 @@ def solve_exact(
     if first is None:
         return Result.infeasible(method, runtime_s=time.perf_counter() - began)
 
-    incumbent = _Incumbent(instance, catalogue, first)
+    incumbent = _incumbent(instance, catalogue, first)
     if warm_start:
         share = START_TIME if time_limit is None else min(START_TIME, 0.1 * time_limit)
         if start_tour_method is None:
@@ -171,7 +168,7 @@ def solve_exact(
             )
         incumbent.offer([instance.index(location) for location in start.tour])
     model = build_caching_model(instance, catalogue, rewards=rewards, dominance=dominance)
-    stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.reward}
+    stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.value}
     status, bound, engine_stats = _solve_model(
         engine,
         model,
@@ -186,11 +183,11 @@ def solve_exact(
         instance,
         catalogue,
         incumbent.tour,
-        incumbent.cache,
+        cache_for_tour(catalogue, incumbent.tour),
         method=method,
         status=status,
         began=began,
-        bound=incumbent.reward if status == "optimal" else max(bound, incumbent.reward),
+        bound=incumbent.value if status == "optimal" else max(bound, incumbent.value),
         stats=stats,
     )
 
@@ -202,14 +199,10 @@ def _trivial_bound(model: pyo.ConcreteModel) -> float:
     return catalogue.reward(everywhere, range(catalogue.n_files))
 
 
-def _proven(bound: float, reward: float) -> bool:
-    return bound - reward <= PROVEN * max(1.0, abs(reward))
-
-
 def _solve_model(
     engine: str,
     model: pyo.ConcreteModel,
-    incumbent: _Incumbent,
+    incumbent: Incumbent,
     *,
     time_limit: float | None,
     seed: int,
@@ -217,31 +210,32 @@ def _solve_model(
     log: bool,
 ) -> tuple[str, float, dict]:
     """Run an engine's model-level solve; give its tour to the incumbent; status and bound."""
-    solve_model, options = ENGINES[engine](model, incumbent, warm_start)
+    solve_model, options = ENGINES.get(engine)(model, incumbent, warm_start)
     outcome = solve_model(model, time_limit=time_limit, seed=seed, verbose=log, **options)
-    if outcome["status"] == "infeasible":  # cannot happen with a feasible incumbent
+    if outcome.status == "infeasible":  # cannot happen with a feasible incumbent
         raise RuntimeError(f"{engine} found the joint model infeasible")
-    bound = _trivial_bound(model) if outcome["bound"] is None else outcome["bound"]
+    bound = _trivial_bound(model) if outcome.bound is None else outcome.bound
     # SCIP's tour may overrun the budget within its tolerances (no proof then)
-    fits = outcome["tour"] is None or incumbent.offer(outcome["tour"])
-    stats = dict(outcome["stats"])
-    if outcome["status"] == "time_limit":
+    fits = outcome.tour is None or incumbent.offer(outcome.tour)
+    stats = dict(outcome.stats)
+    if outcome.status == "time_limit":
         return "time_limit", bound, stats
-    return ("optimal" if fits and _proven(bound, incumbent.reward) else "feasible"), bound, stats
+    return ("optimal" if fits and proven(bound, incumbent.value) else "feasible"), bound, stats
 
 
-def _scip(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
+def _scip(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.branch_and_cut import solve_model
 
     options: dict[str, Any] = {"start_tour": incumbent.tour if warm_start else None}
     if warm_start:
-        options["start_values"] = start_values(model, incumbent.tour, incumbent.cache)
+        cache = cache_for_tour(model.catalogue, incumbent.tour)
+        options["start_values"] = start_values(model, incumbent.tour, cache)
     if model.rewards == "location":
         options["separators"] = [RewardSeparator(model)]
     return solve_model, options
 
 
-def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: bool):
+def _highs_loop(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.highs_loop import solve_model_by_cuts
 
     catalogue = model.catalogue
@@ -267,38 +261,28 @@ def _highs_loop(model: pyo.ConcreteModel, incumbent: _Incumbent, warm_start: boo
     }
 
 
-class _Incumbent:
-    """The best feasible (tour, cache) seen; the cache is always the tour's best."""
+def _incumbent(instance: Instance, catalogue: Catalogue, tour: Sequence[int]) -> Incumbent:
+    """The best feasible tour seen, valued with its best cache (an exact knapsack)."""
 
-    def __init__(self, instance: Instance, catalogue: Catalogue, tour: Sequence[int]):
-        self.instance, self.catalogue = instance, catalogue
-        self.tour = list(tour)
-        self.cache = cache_for_tour(catalogue, self.tour)
-        self.reward = catalogue.reward(self.tour, self.cache)
+    def reward(tour: Sequence[int]) -> float:
+        return catalogue.reward(tour, cache_for_tour(catalogue, tour))
 
-    def offer(self, tour: Sequence[int]) -> bool:
-        """Keep ``tour`` (with its best cache) if it fits and beats the incumbent; say if it
-        fits the budget in exact arithmetic."""
-        times = self.instance.times
-        length = float(sum(times[a, b] for a, b in zip(tour, tour[1:], strict=False)))
-        if length > self.instance.budget + BUDGET_TOL:
-            return False
-        cache = cache_for_tour(self.catalogue, tour)
-        reward = self.catalogue.reward(tour, cache)
-        if reward > self.reward:
-            self.tour, self.cache, self.reward = list(tour), cache, reward
-        return True
+    return Incumbent(instance, reward, tour)
 
 
 #: exact engines: name -> function(model, incumbent, warm_start) giving the engine's
 #: model-level solve and its options for the joint model. Each imports its solver on first
 #: use (SCIP, scipy and appsi take seconds to load).
-ENGINES = {"scip": _scip, "highs-loop": _highs_loop}
+ENGINES = Registry("exact engine", {"scip": _scip, "highs-loop": _highs_loop})
 
-CACHING_METHODS = {
-    "exact": solve_exact,
-    "alternating": alternating,
-    "joint": joint,
-    "most-popular": most_popular,
-    "greedy": greedy_baseline,
-}
+#: caching method name -> function(instance, catalogue, *, time_limit, seed, <options>)
+CACHING_METHODS = Registry(
+    "caching method",
+    {
+        "exact": solve_exact,
+        "alternating": alternating,
+        "joint": joint,
+        "most-popular": most_popular,
+        "greedy": greedy_baseline,
+    },
+)

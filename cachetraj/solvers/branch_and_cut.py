@@ -30,10 +30,12 @@ import numpy as np
 import pyomo.environ as pyo
 from pyscipopt import SCIP_RESULT, Conshdlr, Sepa
 
+from cachetraj.heuristics.construct import heuristic_start, optional_reachable, visit_all_tour
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.models.utd import build_utd_model, reachable, tour_from_values
+from cachetraj.models.utd import build_utd_model, check_utd_model, tour_from_values
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
+from cachetraj.solvers.outcome import EngineOutcome
 from cachetraj.solvers.separation import integer_subtours
 from cachetraj.solvers.translate import Translation, translate
 
@@ -356,15 +358,14 @@ def solve_model(
     separators: Sequence[RowSeparator] = (),
     start_values: Iterable[tuple[Any, float]] = (),
     verbose: bool = False,
-) -> dict[str, Any]:
+) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
 
     Parameters
     ----------
     model
-        A model with the components of :func:`~cachetraj.models.build_utd_model` (``x``,
-        ``y``, ``A``, ``arcs_out``, ``start``, ``end``); it may add variables, constraints
-        and its own objective.
+        A UTD-structured model (:data:`~cachetraj.models.utd.UTD_COMPONENTS`, checked on
+        entry); it may add variables, constraints and its own objective.
     time_limit
         Seconds for the translation and SCIP (``None``: no limit).
     seed
@@ -398,18 +399,19 @@ def solve_model(
 
     Returns
     -------
-    dict
+    EngineOutcome
         ``status`` (``optimal``, ``time_limit``, ``infeasible``), ``objective`` (of the
         loaded solution, Pyomo's sense), ``bound`` (SCIP's dual bound), ``tour`` (indices,
         or ``None``) and ``stats``.
     """
+    check_utd_model(model, engine="the scip engine")
     began = time.perf_counter()
     translation = translate(model)
     stats: dict[str, Any] = {"translate_s": time.perf_counter() - began}
     if time_limit is not None:
         time_limit = max(0.0, time_limit - stats["translate_s"])
     if translation.infeasible:
-        return _outcome("infeasible", stats)
+        return EngineOutcome("infeasible", stats=stats)
     scip = translation.scip
     if not verbose:
         scip.hideOutput()
@@ -457,10 +459,10 @@ def solve_model(
     )
     status = scip.getStatus()
     if status == "infeasible":
-        return _outcome("infeasible", stats)
+        return EngineOutcome("infeasible", stats=stats)
     bound = _plain_bound(scip.getDualbound(), translation)
     if scip.getNSols() == 0:
-        return _outcome("time_limit", stats, bound=bound)
+        return EngineOutcome("time_limit", bound=bound, stats=stats)
     best = scip.getBestSol()
     for var, scip_var in translation.variables.items():
         value = scip.getSolVal(best, scip_var)
@@ -469,25 +471,13 @@ def solve_model(
         var.set_value(value, skip_validation=True)
     arc_values = {arc: pyo.value(model.x[arc]) for arc in model.A}
     objective = scip.getSolObjVal(best) + translation.objective_constant
-    return _outcome(
+    return EngineOutcome(
         "optimal" if status == "optimal" else "time_limit",
-        stats,
+        tour=tour_from_values(model, arc_values),
         objective=objective,
         bound=objective if status == "optimal" else bound,
-        tour=tour_from_values(model, arc_values),
+        stats=stats,
     )
-
-
-def _outcome(
-    status: str,
-    stats: dict[str, Any],
-    *,
-    objective: float | None = None,
-    bound: float | None = None,
-    tour: list[int] | None = None,
-) -> dict[str, Any]:
-    """The dict :func:`solve_model` returns."""
-    return {"status": status, "objective": objective, "bound": bound, "tour": tour, "stats": stats}
 
 
 def _plain_bound(value: float, translation: Translation) -> float | None:
@@ -519,8 +509,8 @@ def _set_parameters(
     scip.setIntParam("presolving/maxrestarts", 1 if restart else 0)
     # With a heuristic tour as start these heuristics found nothing in our runs, and on
     # kroA150 (22 350 arcs) they took 12 of SCIP's 30 s.
-    for heuristic in ("farkasdiving", "randrounding", "shifting"):
-        scip.setIntParam(f"heuristics/{heuristic}/freq", -1)
+    for name in ("farkasdiving", "randrounding", "shifting"):
+        scip.setIntParam(f"heuristics/{name}/freq", -1)
     if time_limit is not None:
         scip.setRealParam("limits/time", max(0.0, time_limit))
 
@@ -563,7 +553,13 @@ def solve_scip(
     seed: int = 0,
     incumbent: bool = True,
     trivial: bool = True,
-    **options: Any,
+    fractional: bool = True,
+    strengthen: bool = False,
+    tolerance: float = 0.05,
+    flow_depth: int | None = 0,
+    restart: bool = True,
+    visits_first: bool = True,
+    verbose: bool = False,
 ) -> Result:
     """Optimal UTD tour by SCIP branch-and-cut (the ``scip`` engine of ``exact``).
 
@@ -580,9 +576,8 @@ def solve_scip(
     trivial
         First try a short tour through every reachable location with a positive score: if
         it fits the budget it is optimal and no search is needed.
-    **options
-        Passed to :func:`solve_model` (``fractional``, ``strengthen``, ``tolerance``,
-        ``flow_depth``, ``restart``, ``visits_first``, ``verbose``).
+    fractional, strengthen, tolerance, flow_depth, restart, visits_first, verbose
+        Passed to :func:`solve_model` (see there).
 
     Returns
     -------
@@ -607,29 +602,41 @@ def solve_scip(
     model = build_utd_model(instance)
     start_tour = None
     if incumbent:
-        start_tour = heuristic_tour(instance, seed=seed, time_limit=time_limit)
+        start_tour = heuristic_start(instance, seed=seed, time_limit=time_limit)
         stats["incumbent_s"] = elapsed()
         if start_tour is not None:
-            stats["incumbent_score"] = float(instance.scores[sorted(set(start_tour))].sum())
+            stats["incumbent_score"] = instance.tour_score(start_tour)
     remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
-    outcome = solve_model(model, time_limit=remaining, seed=seed, start_tour=start_tour, **options)
-    stats.update(outcome["stats"])
-    if outcome["status"] == "infeasible":
+    outcome = solve_model(
+        model,
+        time_limit=remaining,
+        seed=seed,
+        start_tour=start_tour,
+        fractional=fractional,
+        strengthen=strengthen,
+        tolerance=tolerance,
+        flow_depth=flow_depth,
+        restart=restart,
+        visits_first=visits_first,
+        verbose=verbose,
+    )
+    stats.update(outcome.stats)
+    if outcome.status == "infeasible":
         return Result.infeasible(METHOD, runtime_s=elapsed(), stats=stats)
     fallback = start_tour or [instance.start, instance.end]
-    tour = outcome["tour"] or fallback  # no solution in time: the start tour, else (s, e)
-    result = Result.from_indices(instance, tour, method=METHOD, status=outcome["status"])
-    if result.length > instance.budget + BUDGET_TOL:
+    tour = outcome.tour or fallback  # no solution in time: the start tour, else (s, e)
+    result = Result.from_indices(instance, tour, method=METHOD, status=outcome.status)
+    if not instance.fits(tour):
         # SCIP's tolerances let the tour overrun the budget by more than the checker allows:
         # no proof for the true budget, so report the start tour with SCIP's bound.
         stats["overrun_tour"] = list(tour)
         result = Result.from_indices(instance, fallback, method=METHOD, status="feasible")
     if result.status == "optimal":
         bound = result.score
-    elif outcome["bound"] is None:  # every reachable score: the bound that needs no search
-        bound = instance.fixed_score + float(instance.scores[_optional_reachable(instance)].sum())
+    elif outcome.bound is None:  # every reachable score: the bound that needs no search
+        bound = instance.fixed_score + float(instance.scores[optional_reachable(instance)].sum())
     else:
-        bound = max(result.score, outcome["bound"])
+        bound = max(result.score, outcome.bound)
     return _finish(result, bound, began, stats)
 
 
@@ -637,81 +644,3 @@ def _finish(result: Result, bound: float, began: float, stats: dict) -> Result:
     return dataclasses.replace(
         result, bound=bound, runtime_s=time.perf_counter() - began, stats=stats
     )
-
-
-def heuristic_tour(
-    instance: Instance, *, seed: int = 0, time_limit: float | None = None
-) -> list[int] | None:
-    """A start tour: the ``heuristic`` method's, or the greedy's if that finds none.
-
-    Returns instance indices, or ``None`` when neither finds a tour within the budget.
-    """
-    from cachetraj.methods import solve
-
-    # 25 ms per location, at most 3 s and a tenth of the time limit: on the paper's 80-node
-    # instances the local search needs about 2 s to reach the optimum or come close, and a
-    # weak start costs the search far more than that.
-    budget = min(3.0, 0.025 * instance.n)
-    if time_limit is not None:
-        budget = min(budget, 0.1 * time_limit)
-    for method in ("heuristic", "greedy"):
-        found = solve(instance, method, time_limit=budget, seed=seed)
-        if found.status != "infeasible":
-            return [instance.index(location) for location in found.tour]
-    return None
-
-
-def visit_all_tour(instance: Instance) -> list[int] | None:
-    """A tour through every reachable location with a positive score, if one fits the budget.
-
-    The tour is built by nearest neighbour and improved by 2-opt; a ``None`` only means this
-    quick tour is too long, not that no such tour exists.
-    """
-    wanted = _optional_reachable(instance) & (instance.scores > 0)
-    tour = [instance.start, *np.flatnonzero(wanted).tolist(), instance.end]
-    tour = _two_opt(instance.times, _nearest_neighbour(instance.times, tour))
-    length = float(instance.times[tour[:-1], tour[1:]].sum())
-    return tour if length <= instance.budget + BUDGET_TOL else None
-
-
-def _optional_reachable(instance: Instance) -> np.ndarray:
-    mask = reachable(instance)
-    mask[[instance.start, instance.end]] = False
-    return mask
-
-
-def _nearest_neighbour(times: np.ndarray, tour: list[int]) -> list[int]:
-    """Reorder the inner locations of ``tour`` by nearest neighbour from its first one."""
-    todo = list(tour[1:-1])
-    order = [tour[0]]
-    while todo:
-        here = order[-1]
-        nxt = min(range(len(todo)), key=lambda p: times[here, todo[p]])
-        order.append(todo.pop(nxt))
-    return [*order, tour[-1]]
-
-
-def _two_opt(times: np.ndarray, tour: list[int]) -> list[int]:
-    """First-improvement 2-opt with fixed ends (symmetric or not: reversals are re-summed)."""
-    route = np.array(tour)
-    improved = True
-    while improved:
-        improved = False
-        for a in range(len(route) - 3):
-            # reverse route[a+1 .. b] for every b: compare hop (a, a+1) + (b, b+1) exchanges
-            b = np.arange(a + 2, len(route) - 1)
-            old = times[route[a], route[a + 1]] + times[route[b], route[b + 1]]
-            new = times[route[a], route[b]] + times[route[a + 1], route[b + 1]]
-            gains = old - new
-            best = int(np.argmax(gains))
-            if gains[best] > 1e-12:
-                candidate = route.copy()
-                candidate[a + 1 : b[best] + 1] = route[a + 1 : b[best] + 1][::-1]
-                if _length(times, candidate) < _length(times, route) - 1e-12:
-                    route = candidate
-                    improved = True
-    return route.tolist()
-
-
-def _length(times: np.ndarray, route: np.ndarray) -> float:
-    return float(times[route[:-1], route[1:]].sum())

@@ -18,7 +18,7 @@ MAX_OPTIONAL = 12
 
 
 def solve_brute_force(
-    instance: Instance, *, time_limit: float | None = None, seed: int = 0, **_
+    instance: Instance, *, time_limit: float | None = None, seed: int = 0
 ) -> Result:
     """Optimal tour of a tiny instance by enumerating every subset of optional locations.
 
@@ -98,7 +98,7 @@ def solve_brute_force(
         middle.append(optional[last])
         subset, last = subset & ~(1 << last), parent[subset][last]
     tour = [s, *reversed(middle), e]
-    score = float(instance.scores[sorted(set(tour))].sum())
+    score = instance.tour_score(tour)
     return Result.from_indices(
         instance,
         tour,
