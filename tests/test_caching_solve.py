@@ -399,3 +399,13 @@ def test_dominance_keeps_an_optimal_cache(seed, files):
     assert catalogue.fits(canonical) and not set(canonical) & set(reduction.excluded)
     assert all(g in canonical for f, g in reduction.rows if f in canonical)
     assert catalogue.reward(everyone, canonical) == pytest.approx(best)
+
+
+def test_joint_takes_the_sparse_path_at_scale(monkeypatch, medium):
+    from cachetraj.caching import large
+
+    instance, catalogue = medium
+    monkeypatch.setattr(large, "LARGE_CELLS", 10)  # this instance now counts as large
+    result = solve_caching(instance, catalogue, method="joint", time_limit=0.5)
+    assert result.method == "joint" and result.stats["large"] is True
+    checked(instance, catalogue, result)

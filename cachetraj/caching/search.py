@@ -13,17 +13,23 @@ search returns to the best pair.
 
 Starts: the tour planned as if every file were on board, with its best cache, and the
 most-popular cache with its tour (so the result is never below the ``most-popular``
-baseline run with the same tour search). Every reward is computed exactly
+baseline run with the same tour search). Each start's tour search takes at most
+:data:`START_SHARE` of the time limit and each round's :data:`ROUND_SHARE`, so that large
+instances see rounds too; where :func:`cachetraj.caching.large.is_large` says so (thousands
+of locations, millions of location-file pairs) the sparse path's alternation
+(:func:`cachetraj.caching.large.large_alternating`) runs instead. Every reward is computed exactly
 (:meth:`Catalogue.reward`); the result's pair passes the checker.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
 from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.large import is_large, large_alternating
 from cachetraj.caching.model import check_alignment
 from cachetraj.caching.planning import cache_for_tour, caching_result, popular_cache
 from cachetraj.heuristics.greedy import shortest_start
@@ -42,6 +48,9 @@ ACCEPT = 0.99
 RESTART_AFTER = 30
 #: Tour searches of the two starts run this many times ``tour_iterations``.
 START_ITERATIONS = 10
+#: Largest share of the time limit for each start's tour search, and for a round's.
+START_SHARE = 0.2
+ROUND_SHARE = 0.05
 
 
 def joint(
@@ -76,12 +85,20 @@ def joint(
         Status ``feasible`` (no bound) or ``infeasible``; ``stats``: rounds, best_round,
         load_s.
     """
+    if is_large(instance, catalogue):
+        # thousands of locations or millions of pairs: the sparse path's alternation, whose
+        # tour search needs no dense matrix and whose rounds are few and long
+        result = large_alternating(instance, catalogue, time_limit=time_limit, seed=seed)
+        return dataclasses.replace(result, method="joint")
     load_s = warm_up()
     began = time.perf_counter()
     check_alignment(instance, catalogue)
     if time_limit is None and max_rounds is None:
         time_limit = DEFAULT_TIME_LIMIT
     deadline = np.inf if time_limit is None else began + time_limit
+    # a share of the time per tour search, so that large instances still see rounds
+    start_slice = np.inf if time_limit is None else START_SHARE * time_limit
+    round_slice = np.inf if time_limit is None else ROUND_SHARE * time_limit
     first = shortest_start(instance)
     if first is None:
         return Result.infeasible("joint", runtime_s=time.perf_counter() - began)
@@ -90,21 +107,23 @@ def joint(
     fixed = {instance.start, instance.end}
     optional = np.array([i for i in np.flatnonzero(reachable(instance)) if i not in fixed])
 
-    def plan(cache: list[int], tour: np.ndarray, iterations: int = tour_iterations) -> np.ndarray:
+    def plan(cache: list[int], tour: np.ndarray, start: bool = False) -> np.ndarray:
         data = TourData.of(times, catalogue.location_rewards(cache), budget)
-        return search(data, tour, rng, deadline, iterations)[0]
+        iterations = START_ITERATIONS * tour_iterations if start else tour_iterations
+        until = min(deadline, time.perf_counter() + (start_slice if start else round_slice))
+        return search(data, tour, rng, until, iterations)[0]
 
     def pair(tour: np.ndarray) -> tuple[np.ndarray, list[int], float]:
         cache = cache_for_tour(catalogue, tour.tolist())
         return tour, cache, catalogue.reward(tour.tolist(), cache)
 
-    start = np.array(first)
+    empty = np.array(first)
     everything = list(range(catalogue.n_files))
     popular = popular_cache(catalogue)
     # the starts get longer searches: the baseline's tour should be as good as its own
-    popular_tour = plan(popular, start, START_ITERATIONS * tour_iterations)
+    popular_tour = plan(popular, empty, start=True)
     candidates = [
-        pair(plan(everything, start, START_ITERATIONS * tour_iterations)),
+        pair(plan(everything, empty, start=True)),
         pair(popular_tour),
         (popular_tour, popular, catalogue.reward(popular_tour.tolist(), popular)),
     ]
