@@ -13,7 +13,15 @@ from cachetraj.caching import (
     zipf_catalogue,
 )
 from cachetraj.check import Checked, check, check_result
-from cachetraj.distances import EuclideanTime, MatrixTime, Metric, TsplibDistance
+from cachetraj.distances import (
+    EuclideanTime,
+    GeodesicTime,
+    MatrixTime,
+    Metric,
+    MissionCost,
+    TsplibDistance,
+)
+from cachetraj.energy import RotaryWing
 from cachetraj.errors import InputError, TourError
 from cachetraj.generate import paper_instance
 from cachetraj.heuristics import greedy, greedy_2opt, greedy_added, heuristic
@@ -29,11 +37,14 @@ __all__ = [
     "Catalogue",
     "Checked",
     "EuclideanTime",
+    "GeodesicTime",
     "InputError",
     "Instance",
     "MatrixTime",
     "Metric",
+    "MissionCost",
     "Result",
+    "RotaryWing",
     "Scenario",
     "TourError",
     "TsplibDistance",

@@ -14,10 +14,18 @@ from cachetraj.result import Result
 
 @dataclass(frozen=True)
 class Checked:
-    """Length and score of a tour, recomputed by :func:`check`."""
+    """Length and score of a tour, recomputed by :func:`check`.
+
+    ``length`` is what the tour takes of the budget (the instance's unit: minutes, or Wh
+    for an energy budget); ``flight`` and ``hover`` are its flight and hover time (the
+    metric's time unit), ``energy`` its energy in Wh (``None`` without an energy model).
+    """
 
     length: float
     score: float
+    flight: float = 0.0
+    hover: float = 0.0
+    energy: float | None = None
 
 
 def check(instance: Instance, tour: Sequence[Hashable]) -> Checked:
@@ -47,15 +55,30 @@ def check(instance: Instance, tour: Sequence[Hashable]) -> Checked:
         seen.add(k)
     if instance.closed and instance.start in seen:
         raise TourError(f"start {instance.ids[instance.start]!r} is visited in the middle")
-    length = 0.0
+    # Flight and hover from the raw data, never from the folded arc costs the engines see.
+    metric = instance.metric
+    flight = 0.0
     for a, b in zip(steps, steps[1:], strict=False):
-        length += float(instance.metric.pairs(np.array([a]), np.array([b]))[0])
+        flight += float(metric.flight.pairs(np.array([a]), np.array([b]))[0])
+    hover_times = getattr(metric, "hover", None)
+    hover = 0.0
+    if hover_times is not None:
+        for k in seen - {instance.start, instance.end}:
+            hover += float(hover_times[k])
+    energy = None
+    model = getattr(metric, "energy", None)
+    if model is not None:
+        speed_ms = metric.flight.speed_kmh / 3.6
+        energy = (model.power(speed_ms) * flight + (model.P0 + model.Pi) * hover) / 60.0
+        length = energy
+    else:
+        length = flight + hover
     if length > instance.budget + BUDGET_TOL:
         raise TourError(f"tour takes {length:.6f}, over the budget {instance.budget:.6f}")
     score = 0.0
     for k in set(steps):
         score += float(instance.scores[k])
-    return Checked(length=length, score=score)
+    return Checked(length=length, score=score, flight=flight, hover=hover, energy=energy)
 
 
 def check_result(instance: Instance, result: Result, *, rel_tol: float = 1e-6) -> Checked:

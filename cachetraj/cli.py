@@ -92,7 +92,9 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--engine", help="engine of the exact method (e.g. highs-loop)")
     parser.add_argument(
-        "--budget", type=float, help="override the file's budget (scenarios: minutes)"
+        "--budget",
+        type=float,
+        help="override the file's budget (scenarios: minutes, or Wh with [uav] energy_wh)",
     )
     parser.add_argument("--time-limit", type=float, metavar="S", help="wall-clock seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed of randomised methods")
@@ -144,7 +146,7 @@ def _load(path: Path) -> tuple[Any, Any, str]:
 
     if path.suffix.lower() == ".toml":
         scenario = load_scenario(path)
-        return scenario.instance, scenario.catalogue, " min"
+        return scenario.instance, scenario.catalogue, f" {scenario.uav.budget_unit}"
     return read_instance(path), None, ""
 
 

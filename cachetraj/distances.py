@@ -7,18 +7,27 @@ its name and documented on the class, as in TSPLIB:
 
 =============  ===========================================================================
 ``euclidean``  planar Euclidean distance divided by a speed, unrounded (minutes from km, km/h)
+``geodesic``   WGS84 geodesic distance (pyproj) divided by a speed, unrounded (minutes)
 ``EUC_2D``     TSPLIB: Euclidean distance rounded to the nearest integer
 ``ATT``        TSPLIB: pseudo-Euclidean distance, rounded up
 ``GEO``        TSPLIB: geographical distance in km on the idealised sphere, truncated + 1
 ``explicit``   a given matrix, used as it is
+``mission``    another metric's flight plus hover time (or their energy), see
+               :class:`MissionCost`
 =============  ===========================================================================
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+from cachetraj.errors import InputError
+
+if TYPE_CHECKING:
+    from cachetraj.energy import RotaryWing
 
 
 class Metric(ABC):
@@ -48,6 +57,11 @@ class Metric(ABC):
         """A one-line statement of the distance and rounding policy."""
         return self.kind
 
+    @property
+    def flight(self) -> Metric:
+        """The metric of the flight alone (this one, except for :class:`MissionCost`)."""
+        return self
+
 
 class EuclideanTime(Metric):
     """Unrounded planar Euclidean distance divided by a speed.
@@ -73,6 +87,122 @@ class EuclideanTime(Metric):
         if self.speed_kmh is None:
             return "euclidean distance, unrounded"
         return f"euclidean km / {self.speed_kmh:g} km/h, minutes, unrounded"
+
+
+class GeodesicTime(Metric):
+    """Geodesic distance on the WGS84 ellipsoid divided by a speed, unrounded.
+
+    ``latlon`` holds ``(lat, lon)`` in degrees; the lengths are pyproj's (``Geod.inv``, km),
+    the times ``60 * km / speed_kmh`` minutes.
+    """
+
+    kind = "geodesic"
+
+    def __init__(self, latlon: np.ndarray, speed_kmh: float):
+        from cachetraj.geo import check_latlon
+
+        latlon = check_latlon(latlon)
+        super().__init__(len(latlon))
+        latlon.setflags(write=False)
+        self.latlon = latlon
+        self.speed_kmh = speed_kmh
+        self._factor = 60.0 / speed_kmh
+
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        from cachetraj.geo import geodesic_km
+
+        a, b = self.latlon[i], self.latlon[j]
+        return self._factor * geodesic_km(a[..., 0], a[..., 1], b[..., 0], b[..., 1])
+
+    def describe(self) -> str:
+        return f"WGS84 geodesic km / {self.speed_kmh:g} km/h, minutes, unrounded"
+
+
+class MissionCost(Metric):
+    """Flight and hover folded into one arc cost, so every engine sees a plain metric.
+
+    With flight times ``t`` (minutes, from ``flight``) and hover times ``h`` (minutes per
+    location, ``h = 0`` at the start and the end: the UAV takes off and lands there)::
+
+        c(i, j) = a t(i, j) + b (h(i) + h(j)) / 2      (i != j),      c(i, i) = 0
+
+    where ``a = b = 1`` for a time budget (minutes) and, with an ``energy`` model flying at
+    ``V = flight.speed_kmh / 3.6`` m/s, ``a = P(V) / 60`` and ``b = P(0) / 60`` (Wh).
+
+    **Every tour keeps its cost.** A tour ``v_0 = s, v_1, ..., v_k = e`` (``e = s`` for a
+    closed tour; the inner ``v_1 .. v_{k-1}`` distinct and neither ``s`` nor ``e``) costs
+    ``sum_m c(v_{m-1}, v_m) = a sum_m t(v_{m-1}, v_m)
+    + b/2 (h(v_0) + h(v_k) + 2 sum_{m=1}^{k-1} h(v_m))``: each inner location is entered once
+    and left once and so collects its hover twice by halves, the ends once by half each, and
+    ``h(s) = h(e) = 0``. That is ``a * flight + b * hover of the visited locations``, for a
+    path as for a closed tour; the empty tour ``(s, s)`` costs ``c(s, s) = 0``. The split in
+    halves keeps a symmetric ``t`` symmetric, and the triangle inequality survives:
+    ``c(i, k) <= c(i, j) + c(j, k)`` whenever it holds for ``t``, since the right side gains
+    ``b h(j) >= 0``. The checker does not rely on any of this: it sums flight and hover from
+    ``flight`` and ``hover`` separately (:func:`cachetraj.check.check`).
+    """
+
+    kind = "mission"
+
+    def __init__(
+        self,
+        flight: Metric,
+        hover: np.ndarray | None = None,
+        *,
+        energy: RotaryWing | None = None,
+    ):
+        super().__init__(flight.n)
+        hover = np.zeros(flight.n) if hover is None else np.array(hover, dtype=float)
+        if hover.shape != (flight.n,):
+            raise InputError(
+                f"needs one value per location, got shape {hover.shape}", field="hover"
+            )
+        bad = ~np.isfinite(hover) | (hover < 0)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise InputError(
+                f"location {k + 1}: must be a non-negative number of minutes, got {hover[k]:g}",
+                field="hover_min",
+            )
+        hover.setflags(write=False)
+        self._flight = flight
+        self.hover = hover
+        self.energy = energy
+        if energy is None:
+            self.flight_rate = self.hover_rate = 1.0
+            self.unit = "min"
+        else:
+            speed_kmh = getattr(flight, "speed_kmh", None)
+            if speed_kmh is None:
+                raise InputError("an energy budget needs a flight at a known speed", field="energy")
+            self.speed_ms = speed_kmh / 3.6
+            self.flight_rate = energy.power(self.speed_ms) / 60.0
+            self.hover_rate = energy.hover_power / 60.0
+            self.unit = "Wh"
+        self._half = 0.5 * self.hover_rate * hover
+
+    @property
+    def flight(self) -> Metric:
+        return self._flight
+
+    def pairs(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        i, j = np.asarray(i), np.asarray(j)
+        cost = self.flight_rate * self._flight.pairs(i, j) + (self._half[i] + self._half[j])
+        return np.where(i == j, 0.0, cost)
+
+    def describe(self) -> str:
+        text = self._flight.describe()
+        held = self.hover[self.hover > 0]
+        if held.size:
+            low, high = held.min(), held.max()
+            span = f"{low:.3g}" if low == high else f"{low:.3g}-{high:.3g}"
+            text += f", hover {span} min at {held.size} locations"
+        if self.energy is not None:
+            text += (
+                f"; energy in Wh: P(V) = {self.energy.power(self.speed_ms):.4g} W at "
+                f"{self.speed_ms:.4g} m/s, hover P(0) = {self.energy.hover_power:.4g} W"
+            )
+        return text
 
 
 class TsplibDistance(Metric):

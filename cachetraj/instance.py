@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cachetraj.distances import EuclideanTime, MatrixTime, Metric
+from cachetraj.distances import EuclideanTime, GeodesicTime, MatrixTime, Metric, MissionCost
 from cachetraj.errors import InputError
+
+if TYPE_CHECKING:
+    from cachetraj.energy import RotaryWing
 
 #: Absolute slack on the budget when a tour's length is compared with it. The benchmark
 #: optima do not move for budget changes of 1e-3, so this only absorbs float round-off.
@@ -29,14 +34,19 @@ class Instance:
     metric
         Travel times between locations (see :mod:`cachetraj.distances`).
     budget
-        Flight-time budget ``D_max``, in the metric's unit.
+        Flight-time budget ``D_max``, in the metric's unit (minutes, or Wh for an energy
+        budget: see :class:`~cachetraj.distances.MissionCost`).
     start, end
         Indices (not ids) of the start and end location. ``end == start`` is a closed tour,
         the paper's case; otherwise the UAV flies a path from start to end.
     coords
-        Planar coordinates for plots and spatial heuristics, if known.
+        Planar coordinates for plots and spatial heuristics, if known (km; for locations
+        given in degrees, their azimuthal equidistant grid centred on the start).
     name
         A label used in reports.
+    latlon
+        WGS84 ``(lat, lon)`` of the locations in degrees, if known: given, or placed from a
+        km grid with a declared origin. Mission exports need it.
     """
 
     ids: tuple[Hashable, ...]
@@ -47,6 +57,7 @@ class Instance:
     end: int = 0
     coords: np.ndarray | None = None
     name: str = ""
+    latlon: np.ndarray | None = None
     _index: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -81,6 +92,16 @@ class Instance:
             value = getattr(self, name)
             if not 0 <= value < n:
                 raise InputError(f"index {value} is not a location", field=name)
+        hover = getattr(self.metric, "hover", None)
+        if hover is not None:
+            for name in ("start", "end"):
+                k = getattr(self, name)
+                if hover[k] != 0:
+                    raise InputError(
+                        f"the UAV takes off and lands at the {name} {self.ids[k]!r}: its hover "
+                        f"time must be 0, got {hover[k]:g}",
+                        field="hover_min",
+                    )
         scores.setflags(write=False)
         object.__setattr__(self, "scores", scores)
         object.__setattr__(self, "budget", float(self.budget))
@@ -89,6 +110,14 @@ class Instance:
             coords = np.array(self.coords, dtype=float)
             coords.setflags(write=False)
             object.__setattr__(self, "coords", coords)
+        if self.latlon is not None:
+            from cachetraj.geo import check_latlon
+
+            latlon = check_latlon(self.latlon)
+            if len(latlon) != n:
+                raise InputError(f"{len(latlon)} positions for {n} locations", field="latlon")
+            latlon.setflags(write=False)
+            object.__setattr__(self, "latlon", latlon)
 
     # -- constructors -------------------------------------------------------------------
     @classmethod
@@ -103,25 +132,72 @@ class Instance:
         end: int | None = None,
         ids: Sequence[Hashable] | None = None,
         name: str = "",
+        hover: Sequence[float] | None = None,
+        energy: RotaryWing | None = None,
+        latlon: np.ndarray | None = None,
     ) -> Instance:
         """Instance with unrounded Euclidean travel times (km and km/h give minutes).
 
-        With ``speed_kmh=None`` the distance itself is the travel time.
+        With ``speed_kmh=None`` the distance itself is the travel time. ``hover`` (minutes
+        per location, 0 at start and end) adds service time; with ``energy`` (a
+        :class:`~cachetraj.energy.RotaryWing`) the budget is in Wh; either makes the metric
+        a :class:`~cachetraj.distances.MissionCost`. ``latlon`` places the km grid on the
+        map (see :func:`cachetraj.geo.from_grid`).
         """
         coords = np.asarray(coords, dtype=float)
         if coords.ndim != 2 or coords.shape[1] != 2 or not np.isfinite(coords).all():
             raise InputError("coordinates must be finite (x, y) pairs", field="coords")
-        if speed_kmh is not None and (not np.isfinite(speed_kmh) or speed_kmh <= 0):
-            raise InputError(f"must be a positive number, got {speed_kmh!r}", field="speed_kmh")
+        if speed_kmh is not None:
+            _check_speed(speed_kmh)
         return cls(
             ids=tuple(range(len(coords))) if ids is None else tuple(ids),
             scores=np.asarray(scores, dtype=float),
-            metric=EuclideanTime(coords, speed_kmh),
+            metric=_mission(EuclideanTime(coords, speed_kmh), hover, energy),
             budget=budget,
             start=start,
             end=start if end is None else end,
             coords=coords,
             name=name,
+            latlon=latlon,
+        )
+
+    @classmethod
+    def from_latlon(
+        cls,
+        latlon: np.ndarray | Sequence[Sequence[float]],
+        scores: Sequence[float],
+        *,
+        budget: float,
+        speed_kmh: float,
+        start: int = 0,
+        end: int | None = None,
+        ids: Sequence[Hashable] | None = None,
+        name: str = "",
+        hover: Sequence[float] | None = None,
+        energy: RotaryWing | None = None,
+    ) -> Instance:
+        """Instance on the globe: WGS84 ``(lat, lon)`` degrees, geodesic travel times.
+
+        Times are minutes (:class:`~cachetraj.distances.GeodesicTime`); ``hover`` and
+        ``energy`` as in :meth:`from_coordinates`. ``coords`` become the km grid centred on
+        the start (for plots in km and the spatial heuristics).
+        """
+        from cachetraj.geo import check_latlon, to_grid
+
+        latlon = check_latlon(latlon)
+        _check_speed(speed_kmh)
+        if not 0 <= start < len(latlon):
+            raise InputError(f"index {start} is not a location", field="start")
+        return cls(
+            ids=tuple(range(len(latlon))) if ids is None else tuple(ids),
+            scores=np.asarray(scores, dtype=float),
+            metric=_mission(GeodesicTime(latlon, speed_kmh), hover, energy),
+            budget=budget,
+            start=start,
+            end=start if end is None else end,
+            coords=to_grid(latlon, tuple(latlon[start])),
+            name=name,
+            latlon=latlon,
         )
 
     @classmethod
@@ -202,3 +278,20 @@ class Instance:
     def with_scores(self, scores: Sequence[float]) -> Instance:
         """The same instance with other scores (the travel-time matrix is shared)."""
         return dataclasses.replace(self, scores=np.asarray(scores, dtype=float))
+
+
+def _check_speed(speed_kmh: float) -> None:
+    if (
+        isinstance(speed_kmh, bool)
+        or not isinstance(speed_kmh, numbers.Real)
+        or not np.isfinite(speed_kmh)
+        or speed_kmh <= 0
+    ):
+        raise InputError(f"must be a positive number, got {speed_kmh!r}", field="speed_kmh")
+
+
+def _mission(flight: Metric, hover: Sequence[float] | None, energy: RotaryWing | None) -> Metric:
+    """``flight`` itself without hover and energy (results stay bit for bit), else folded."""
+    if energy is None and (hover is None or not np.any(np.asarray(hover, dtype=float))):
+        return flight
+    return MissionCost(flight, hover, energy=energy)

@@ -87,7 +87,8 @@ def plot_tour(
         The axes drawn on (``ax.figure.savefig(path)`` writes it).
     """
     ax = _new_axes(ax, (6.4 if result.cache is None else 8.4, 6.0))
-    coords = layout_coordinates(instance)
+    degrees = in_degrees(instance)
+    coords = instance.latlon[:, ::-1] if degrees else layout_coordinates(instance)
     scores = np.asarray(instance.scores, dtype=float)
     top = scores.max() if scores.size and scores.max() > 0 else 1.0
     sizes = 15.0 + 185.0 * scores / top
@@ -151,9 +152,21 @@ def plot_tour(
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85},
         )
     ax.margins(0.08)
-    ax.set_aspect("equal", adjustable="datalim")
+    if degrees:
+        # a degree of longitude is cos(latitude) of a degree of latitude: keep shapes true
+        middle = np.radians(0.5 * (coords[:, 1].min() + coords[:, 1].max()))
+        ax.set_aspect(1.0 / max(np.cos(middle), 1e-6), adjustable="datalim")
+        ax.set_xlabel("longitude (degrees, WGS84)")
+        ax.set_ylabel("latitude (degrees, WGS84)")
+    else:
+        ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="lower right", fontsize=8, markerscale=0.6)
     return ax
+
+
+def in_degrees(instance: Instance) -> bool:
+    """Whether a map of ``instance`` is drawn in degrees: its locations were given so."""
+    return instance.latlon is not None and instance.metric.flight.kind == "geodesic"
 
 
 def _cache_text(cache: Sequence[Any], catalogue: Any, limit: int = 12) -> str:

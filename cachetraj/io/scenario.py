@@ -5,13 +5,20 @@ The format is documented, key by key, in ``scenarios/README.md``. In short::
     name = "demo"                       # optional; default: the file name
     description = "..."                 # optional, free text
     [uav]
-    speed_kmh = 70.0                    # km/h, > 0; default 70 (the paper's)
-    budget_min = 8.0                    # flight-time budget D_max in minutes, >= 0; required
+    speed_kmh = 70.0                    # km/h, > 0; default 70 (the paper's); or
+                                        # "max-range" / "max-endurance" (power model)
+    budget_min = 8.0                    # flight-time budget D_max in minutes, >= 0; or
+    # energy_wh = 60.0                  # an energy budget in Wh, > 0 (power model)
+    hover_min = 0.0                     # hover time at each visited location, minutes
+    altitude_m = 50.0                   # flight altitude of exported missions, m
     start = "depot"                     # a location id; default: the first location
     end = "depot"                       # default: start (a closed tour)
+    [uav.power]                         # optional: Zeng-Xu-Zhang parameters (cachetraj.energy)
     [locations]
-    file = "demo-locations.csv"         # columns id,x_km,y_km,score; relative to this file
+    file = "demo-locations.csv"         # columns id,x_km,y_km,score (or id,lat,lon,score);
+                                        # optional hover_min; relative to this file
     # or: generate = { model = "paper", n = 50, seed = 1 }
+    origin = { lat = 48.85, lon = 2.35 }  # optional: places the km grid on the map
     [caching]                           # optional; read by cachetraj.caching.io
 
 Every key is checked: an unknown (e.g. misspelt) key is an error, not ignored.
@@ -19,6 +26,7 @@ Every key is checked: an unknown (e.g. misspelt) key is an error, not ignored.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import tomllib
 from collections.abc import Callable, Hashable, Mapping
@@ -28,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from cachetraj.energy import SPEED_RULES, RotaryWing
 from cachetraj.errors import InputError, check_keys
 from cachetraj.generate import paper_instance
 from cachetraj.instance import Instance
@@ -35,13 +44,51 @@ from cachetraj.io.files import read_text
 from cachetraj.io.tables import number_column, read_table
 
 TOP_KEYS = ("name", "description", "uav", "locations", "caching")
-UAV_KEYS = ("speed_kmh", "budget_min", "start", "end")
-LOCATION_KEYS = ("file", "generate")
+UAV_KEYS = (
+    "speed_kmh",
+    "budget_min",
+    "energy_wh",
+    "hover_min",
+    "altitude_m",
+    "start",
+    "end",
+    "power",
+)
+LOCATION_KEYS = ("file", "generate", "origin")
+POWER_KEYS = tuple(spec.name for spec in dataclasses.fields(RotaryWing))
 #: ``[locations] generate`` models: name -> generator; the generator's own keyword
 #: parameters (except the budget, speed and name, which come from elsewhere) are the keys.
 GENERATORS: dict[str, Callable[..., Instance]] = {"paper": paper_instance}
 _FROM_UAV = ("budget_min", "speed_kmh", "name")
 DEFAULT_SPEED_KMH = 70.0
+DEFAULT_ALTITUDE_M = 50.0
+
+
+@dataclass(frozen=True)
+class UAV:
+    """What a scenario says about its UAV beyond the instance.
+
+    Parameters
+    ----------
+    speed_kmh
+        Cruise speed, km/h (computed for ``speed_kmh = "max-range"`` or
+        ``"max-endurance"``).
+    speed_rule
+        ``"max-range"``, ``"max-endurance"`` or ``None`` (a given speed).
+    budget_unit
+        ``"min"`` (a flight-time budget) or ``"Wh"`` (an energy budget).
+    altitude_m
+        Flight altitude of exported missions, m above the take-off point.
+    power
+        The power model (:class:`~cachetraj.energy.RotaryWing`) if the scenario uses one
+        (an energy budget, a computed speed or a ``[uav.power]`` table), else ``None``.
+    """
+
+    speed_kmh: float
+    speed_rule: str | None = None
+    budget_unit: str = "min"
+    altitude_m: float = DEFAULT_ALTITUDE_M
+    power: RotaryWing | None = None
 
 
 @dataclass(frozen=True)
@@ -60,12 +107,15 @@ class Scenario:
     catalogue
         The :class:`cachetraj.caching.catalogue.Catalogue` of a ``[caching]`` table, else
         ``None``.
+    uav
+        Speed, budget unit, altitude and power model (:class:`UAV`).
     """
 
     instance: Instance
     path: Path
     table: Mapping[str, Any]
     catalogue: Any = None
+    uav: UAV | None = None
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -94,17 +144,45 @@ def load_scenario(path: str | Path) -> Scenario:
 
     uav = _table(document, "uav", source)
     check_keys(uav, UAV_KEYS, source=source, prefix="uav.")
-    speed = _number(uav.get("speed_kmh", DEFAULT_SPEED_KMH), "uav.speed_kmh", source)
-    if speed <= 0:
-        raise InputError(f"must be positive, got {speed:g}", source=source, field="uav.speed_kmh")
-    if "budget_min" not in uav:
+    power = _power(uav, source)
+    speed, rule = _speed(uav, power, source)
+    if "budget_min" in uav and "energy_wh" in uav:
         raise InputError(
-            "missing (the flight-time budget in minutes)", source=source, field="uav.budget_min"
+            "give one budget: budget_min (flight time, minutes) or energy_wh (Wh), not both",
+            source=source,
+            field="uav",
         )
-    budget = _number(uav["budget_min"], "uav.budget_min", source)
-    if budget < 0:
+    if "budget_min" not in uav and "energy_wh" not in uav:
         raise InputError(
-            f"must be non-negative, got {budget:g}", source=source, field="uav.budget_min"
+            "missing (the flight-time budget in minutes; or give energy_wh, in Wh)",
+            source=source,
+            field="uav.budget_min",
+        )
+    energy = None
+    if "budget_min" in uav:
+        budget = _number(uav["budget_min"], "uav.budget_min", source)
+        if budget < 0:
+            raise InputError(
+                f"must be non-negative, got {budget:g}", source=source, field="uav.budget_min"
+            )
+    else:
+        budget = _number(uav["energy_wh"], "uav.energy_wh", source)
+        if budget <= 0:
+            raise InputError(
+                f"must be a positive energy in Wh, got {budget:g}",
+                source=source,
+                field="uav.energy_wh",
+            )
+        energy = power = power or RotaryWing()
+    hover_default = _number(uav.get("hover_min", 0.0), "uav.hover_min", source)
+    if hover_default < 0:
+        raise InputError(
+            f"must be non-negative, got {hover_default:g}", source=source, field="uav.hover_min"
+        )
+    altitude = _number(uav.get("altitude_m", DEFAULT_ALTITUDE_M), "uav.altitude_m", source)
+    if altitude <= 0:
+        raise InputError(
+            f"must be positive, got {altitude:g}", source=source, field="uav.altitude_m"
         )
 
     caching = document.get("caching")
@@ -114,18 +192,50 @@ def load_scenario(path: str | Path) -> Scenario:
     check_keys(locations, LOCATION_KEYS, source=source, prefix="locations.")
     if ("file" in locations) == ("generate" in locations):
         raise InputError("give exactly one of file and generate", source=source, field="locations")
+    origin = _origin(locations["origin"], source) if "origin" in locations else None
+    hover_given = None
     if "file" in locations:
-        ids, coords, scores = _read_locations(
-            locations["file"], path.parent, caching is not None, source
-        )
+        table = _read_locations(locations["file"], path.parent, caching is not None, source)
+        ids, scores, hover_given = table.ids, table.scores, table.hover
+        if table.latlon is not None and origin is not None:
+            raise InputError(
+                f"places a km grid on the map, but {table.source} gives lat, lon already",
+                source=source,
+                field="locations.origin",
+            )
+        coords, latlon = table.coords, table.latlon
     else:
-        generated = _generate(locations["generate"], budget, speed, name, source)
-        ids, coords, scores = generated.ids, generated.coords, generated.scores
+        time_budget = budget if energy is None else 0.0
+        generated = _generate(locations["generate"], time_budget, speed, name, source)
+        ids, coords, scores, latlon = generated.ids, generated.coords, generated.scores, None
 
     start = _location(uav.get("start", ids[0]), ids, "uav.start", source)
     end = _location(uav["end"], ids, "uav.end", source) if "end" in uav else start
-    instance = Instance.from_coordinates(
-        coords, scores, budget=budget, speed_kmh=speed, start=start, end=end, ids=ids, name=name
+    hover = _hover(hover_default, hover_given, ids, (start, end), source)
+    common = {
+        "budget": budget,
+        "speed_kmh": speed,
+        "start": start,
+        "end": end,
+        "ids": ids,
+        "name": name,
+        "hover": hover,
+        "energy": energy,
+    }
+    if latlon is not None:
+        instance = Instance.from_latlon(latlon, scores, **common)
+    else:
+        if origin is not None:
+            from cachetraj.geo import from_grid
+
+            latlon = from_grid(coords, origin)
+        instance = Instance.from_coordinates(coords, scores, latlon=latlon, **common)
+    described = UAV(
+        speed_kmh=speed,
+        speed_rule=rule,
+        budget_unit="min" if energy is None else "Wh",
+        altitude_m=altitude,
+        power=power,
     )
     catalogue = None
     if caching is not None:
@@ -134,7 +244,9 @@ def load_scenario(path: str | Path) -> Scenario:
         from cachetraj.caching.io import load_catalogue
 
         catalogue = load_catalogue(caching, path.parent, instance, demand, source)
-    return Scenario(instance=instance, path=path, table=document, catalogue=catalogue)
+    return Scenario(
+        instance=instance, path=path, table=document, catalogue=catalogue, uav=described
+    )
 
 
 # -- pieces ---------------------------------------------------------------------------------
@@ -162,10 +274,24 @@ def _location(value: Any, ids: tuple[Hashable, ...], field: str, source: str) ->
     raise InputError(f"{value!r} is not a location id (ids: {shown})", source=source, field=field)
 
 
-def _read_locations(
-    file: Any, base_dir: Path, caching: bool, source: str
-) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
-    """Ids, coordinates (km) and scores (or, for caching, demand) of a locations CSV."""
+@dataclass(frozen=True)
+class _Locations:
+    """A locations table: ids, one kind of coordinates, scores and optional hover times."""
+
+    source: str
+    ids: tuple[str, ...]
+    scores: np.ndarray
+    coords: np.ndarray | None  # km, or
+    latlon: np.ndarray | None  # WGS84 degrees
+    hover: np.ndarray | None  # minutes per location, NaN for an empty cell; None: no column
+
+
+PLANAR_COLUMNS = ("x_km", "y_km")
+GEO_COLUMNS = ("lat", "lon")
+
+
+def _read_locations(file: Any, base_dir: Path, caching: bool, source: str) -> _Locations:
+    """Ids, coordinates (km or degrees), scores (or, for caching, demand) and hover times."""
     if not isinstance(file, str) or not file:
         raise InputError(
             f"must be a file path, got {file!r}", source=source, field="locations.file"
@@ -173,7 +299,23 @@ def _read_locations(
     path = base_dir / file
     table_source = str(path)
     value_column = "demand" if caching else "score"
-    frame = read_table(path, ("id", "x_km", "y_km"))
+    frame = read_table(path, ("id",))
+    planar = all(column in frame.columns for column in PLANAR_COLUMNS)
+    geographic = all(column in frame.columns for column in GEO_COLUMNS)
+    if planar and geographic:
+        raise InputError(
+            "give either x_km, y_km (planar km) or lat, lon (WGS84 degrees), not both",
+            source=table_source,
+        )
+    if not (planar or geographic):
+        columns = PLANAR_COLUMNS if any(c in frame.columns for c in PLANAR_COLUMNS) else None
+        missing = [c for c in (columns or PLANAR_COLUMNS) if c not in frame.columns]
+        raise InputError(
+            f"missing column(s) {', '.join(missing)}"
+            + ("" if columns else " (or lat, lon in WGS84 degrees)")
+            + f"; found {', '.join(frame.columns)}",
+            source=table_source,
+        )
     if value_column not in frame.columns:
         why = (
             "a scenario with a [caching] table gives each location's demand"
@@ -200,11 +342,118 @@ def _read_locations(
                 field="id",
             )
         first_line[location] = line
-    coords = np.column_stack(
-        [number_column(frame, column, table_source) for column in ("x_km", "y_km")]
-    )
+    columns = PLANAR_COLUMNS if planar else GEO_COLUMNS
+    points = np.column_stack([number_column(frame, column, table_source) for column in columns])
+    if geographic:
+        for k, (column, limit) in enumerate(zip(GEO_COLUMNS, (90.0, 180.0), strict=True)):
+            bad = np.abs(points[:, k]) > limit
+            if bad.any():
+                first = int(np.argmax(bad))
+                raise InputError(
+                    f"line {frame.index[first]}: {points[first, k]:g} is outside "
+                    f"-{limit:g}..{limit:g} degrees",
+                    source=table_source,
+                    field=column,
+                )
     scores = number_column(frame, value_column, table_source, non_negative=True)
-    return tuple(ids), coords, scores
+    hover = None
+    if "hover_min" in frame.columns:
+        given = frame["hover_min"] != ""
+        hover = np.full(len(frame), np.nan)
+        if given.any():
+            hover[given.to_numpy()] = number_column(
+                frame[given], "hover_min", table_source, non_negative=True
+            )
+    return _Locations(
+        source=table_source,
+        ids=tuple(ids),
+        scores=scores,
+        coords=points if planar else None,
+        latlon=points if geographic else None,
+        hover=hover,
+    )
+
+
+def _hover(
+    default: float,
+    given: np.ndarray | None,
+    ids: tuple[str, ...],
+    ends: tuple[int, int],
+    source: str,
+) -> np.ndarray | None:
+    """Hover minutes per location: the column where given, else ``default`` (0 at the ends)."""
+    hover = np.full(len(ids), default)
+    if given is not None:
+        listed = ~np.isnan(given)
+        hover[listed] = given[listed]
+        for k in ends:
+            if listed[k] and given[k] != 0:
+                raise InputError(
+                    f"{ids[k]!r} is where the UAV takes off or lands: its hover_min must be 0 "
+                    f"(or empty), got {given[k]:g}",
+                    source=source,
+                    field="hover_min",
+                )
+    hover[list(ends)] = 0.0
+    return hover if hover.any() else None
+
+
+def _power(uav: Mapping[str, Any], source: str) -> RotaryWing | None:
+    """The ``[uav.power]`` table as a :class:`RotaryWing` (``None`` if absent)."""
+    if "power" not in uav:
+        return None
+    table = uav["power"]
+    if not isinstance(table, dict):
+        raise InputError("must be a table [uav.power]", source=source, field="uav.power")
+    check_keys(table, POWER_KEYS, source=source, prefix="uav.power.")
+    try:
+        return RotaryWing(**table)
+    except InputError as error:
+        raise InputError(error.problem, source=source, field=f"uav.power.{error.field}") from None
+
+
+def _speed(
+    uav: Mapping[str, Any], power: RotaryWing | None, source: str
+) -> tuple[float, str | None]:
+    """Cruise speed in km/h and the rule it came from (``None``: given)."""
+    value = uav.get("speed_kmh", DEFAULT_SPEED_KMH)
+    if isinstance(value, str):
+        if value not in SPEED_RULES:
+            raise InputError(
+                f"must be a number or one of {', '.join(map(repr, SPEED_RULES))}, got {value!r}",
+                source=source,
+                field="uav.speed_kmh",
+            )
+        return 3.6 * (power or RotaryWing()).speed_ms(value), value
+    speed = _number(value, "uav.speed_kmh", source)
+    if speed <= 0:
+        raise InputError(f"must be positive, got {speed:g}", source=source, field="uav.speed_kmh")
+    return speed, None
+
+
+def _origin(value: Any, source: str) -> tuple[float, float]:
+    """``[locations] origin = { lat = ..., lon = ... }`` as ``(lat, lon)``."""
+    field = "locations.origin"
+    if not isinstance(value, dict):
+        raise InputError(
+            f"must be a table such as {{ lat = 48.85, lon = 2.35 }}, got {value!r}",
+            source=source,
+            field=field,
+        )
+    check_keys(value, GEO_COLUMNS, source=source, prefix=f"{field}.")
+    point = []
+    for key, limit in zip(GEO_COLUMNS, (90.0, 180.0), strict=True):
+        if key not in value:
+            raise InputError("missing", source=source, field=f"{field}.{key}")
+        number = _number(value[key], f"{field}.{key}", source)
+        if abs(number) > limit:
+            raise InputError(
+                f"{number:g} is outside -{limit:g}..{limit:g} degrees",
+                source=source,
+                field=f"{field}.{key}",
+            )
+        point.append(number)
+    return point[0], point[1]
 
 
 def _generate(spec: Any, budget: float, speed: float, name: str, source: str) -> Instance:
