@@ -101,13 +101,27 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
     parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
+    parser.add_argument(
+        "--export",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="OUT",
+        help=(
+            "write the tour as a mission or map, by extension: .plan (QGroundControl), "
+            ".waypoints (QGC WPL 110), .geojson, .kml; needs lat, lon locations or "
+            "[locations] origin (repeatable)"
+        ),
+    )
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")
     parser.set_defaults(run=run_solve)
 
 
 def run_solve(args: argparse.Namespace) -> int:
     """``cachetraj solve``: read, solve, report; outputs are checked before the solve."""
-    outputs = [path for path in (args.csv, args.plot) if path is not None]
+    from cachetraj.mission import check_export, export_mission
+
+    outputs = [path for path in (args.csv, args.plot, *args.export) if path is not None]
     for path in outputs:
         _check_output(path, args.force)
     if args.plot is not None:
@@ -119,7 +133,9 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
 
-    instance, catalogue, unit = _load(args.path)
+    instance, catalogue, unit, altitude = _load(args.path)
+    for path in args.export:
+        check_export(path, instance, source=str(args.path))
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
@@ -137,17 +153,23 @@ def run_solve(args: argparse.Namespace) -> int:
         write_tour_csv(args.csv, instance, result, force=args.force)
     if args.plot is not None:
         _write_plot(args.plot, instance, result, catalogue)
+    for path in args.export:
+        export_mission(
+            path, instance, result, altitude_m=altitude, catalogue=catalogue, force=args.force
+        )
     return 0
 
 
-def _load(path: Path) -> tuple[Any, Any, str]:
-    """Instance, caching catalogue (or ``None``) and time unit of a file."""
+def _load(path: Path) -> tuple[Any, Any, str, float]:
+    """Instance, caching catalogue (or ``None``), budget unit and mission altitude of a file."""
     from cachetraj.io import load_scenario, read_instance
+    from cachetraj.mission import DEFAULT_ALTITUDE_M
 
     if path.suffix.lower() == ".toml":
         scenario = load_scenario(path)
-        return scenario.instance, scenario.catalogue, f" {scenario.uav.budget_unit}"
-    return read_instance(path), None, ""
+        uav = scenario.uav
+        return scenario.instance, scenario.catalogue, f" {uav.budget_unit}", uav.altitude_m
+    return read_instance(path), None, "", DEFAULT_ALTITUDE_M
 
 
 def _solver(args: argparse.Namespace, catalogue: Any):
@@ -243,7 +265,7 @@ def run_check(args: argparse.Namespace) -> int:
     from cachetraj.check import check
     from cachetraj.errors import TourError
 
-    instance, _, unit = _load(args.path)
+    instance, _, unit, _ = _load(args.path)
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     tokens = args.tour.replace(",", " ").split() if args.tour is not None else _csv_ids(args.csv)
@@ -321,18 +343,22 @@ def write_tour_csv(path: Path, instance: Any, result: Any, *, force: bool = Fals
 
     ``score`` is what the stop adds (a location counts once, so a closed tour's return to the
     start adds 0: the column sums to the tour's score, for a caching result to the collected
-    demand); ``time`` is the cumulative travel time on arrival. ``x``, ``y`` are empty for
-    instances without coordinates.
+    demand); ``time`` is the cumulative mission time on arrival: flight plus the hover at the
+    stops before (the metric's time unit, also for an energy budget). ``x``, ``y`` are empty
+    for instances without coordinates.
     """
-    mode = "w" if force else "x"
-    try:
-        handle = path.open(mode, newline="", encoding="utf-8")
-    except FileExistsError:
-        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
     import numpy as np
 
+    from cachetraj.mission import open_output
+
+    handle = open_output(path, force, newline="")
     stops = [instance.index(location) for location in result.tour]
-    steps = instance.metric.pairs(np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int))
+    steps = instance.metric.flight.pairs(
+        np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int)
+    )
+    hover = getattr(instance.metric, "hover", None)
+    if hover is not None and stops:
+        steps = steps + hover[stops[:-1]]  # the hover at a stop delays every later arrival
     arrival = np.concatenate([[0.0], np.cumsum(steps)]) if stops else []
     with handle:
         writer = csv.writer(handle)

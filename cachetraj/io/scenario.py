@@ -42,6 +42,7 @@ from cachetraj.generate import paper_instance
 from cachetraj.instance import Instance
 from cachetraj.io.files import read_text
 from cachetraj.io.tables import number_column, read_table
+from cachetraj.mission import DEFAULT_ALTITUDE_M
 
 TOP_KEYS = ("name", "description", "uav", "locations", "caching")
 UAV_KEYS = (
@@ -61,7 +62,6 @@ POWER_KEYS = tuple(spec.name for spec in dataclasses.fields(RotaryWing))
 GENERATORS: dict[str, Callable[..., Instance]] = {"paper": paper_instance}
 _FROM_UAV = ("budget_min", "speed_kmh", "name")
 DEFAULT_SPEED_KMH = 70.0
-DEFAULT_ALTITUDE_M = 50.0
 
 
 @dataclass(frozen=True)
