@@ -275,6 +275,18 @@ class Instance:
         """The same instance with another budget (the travel-time matrix is shared)."""
         return dataclasses.replace(self, budget=budget)
 
+    def with_hover(self, hover: float | Sequence[float]) -> Instance:
+        """The same instance with other hover times (minutes; the flight times are shared).
+
+        A number applies to every location but the start and the end; a sequence gives one
+        value per location (0 at the start and the end). An energy model is kept.
+        """
+        if np.ndim(hover) == 0:
+            hover = np.full(self.n, float(hover))
+            hover[[self.start, self.end]] = 0.0
+        energy = getattr(self.metric, "energy", None)
+        return dataclasses.replace(self, metric=_mission(self.metric.flight, hover, energy))
+
     def with_scores(self, scores: Sequence[float]) -> Instance:
         """The same instance with other scores (the travel-time matrix is shared)."""
         return dataclasses.replace(self, scores=np.asarray(scores, dtype=float))

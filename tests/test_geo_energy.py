@@ -229,3 +229,37 @@ def test_bad_power_parameters():
         RotaryWing(v0=0.0)
     with pytest.raises(ct.InputError, match="d0: must be a non-negative"):
         RotaryWing(d0=-1.0)
+
+
+# -- sweeps ---------------------------------------------------------------------------------
+def test_sweep_over_battery_and_hover(tmp_path):
+    from cachetraj.experiments import result_from_row
+    from cachetraj.experiments.sweep import load_sweep, run_sweep
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        f'scenario = "{(SCENARIOS / "paris.toml").as_posix()}"\n'
+        '[grid]\nbudget = [40.0, 80.0]\nhover = [0.0, 2.0]\nmethod = ["greedy-2opt"]\n'
+    )
+    sweep = load_sweep(path)
+    frame = run_sweep(sweep, tmp_path / "r.csv", workers=1, progress=False)
+    assert len(frame) == 4
+    for _, row in frame.iterrows():
+        instance, _ = sweep.problem(row)
+        assert instance.budget == row["budget"]  # Wh: the scenario's unit
+        checked = ct.check_result(instance, result_from_row(row))
+        assert checked.hover == pytest.approx(row["hover"] * (row["visited"] - 1))
+        assert checked.energy <= row["budget"] + ct.BUDGET_TOL
+    visited = frame.set_index(["budget", "hover"])["visited"]
+    assert visited[(80.0, 0.0)] > visited[(80.0, 2.0)]
+
+
+def test_with_hover_keeps_flight_and_energy():
+    instance = _random_instance(2, energy=RotaryWing())
+    other = instance.with_hover(0.75)
+    assert other.metric.flight is instance.metric.flight
+    assert other.metric.energy is instance.metric.energy
+    assert other.metric.hover[instance.start] == 0 and other.metric.hover[1] == 0.75
+    assert isinstance(instance.with_budget(3.0).with_hover(0.0).metric, MissionCost)  # energy
+    plain = ct.paper_instance(5, 3.0, seed=0)
+    assert plain.with_hover(1.0).with_hover(0.0).metric is plain.metric

@@ -18,7 +18,9 @@ Sweep file (TOML)::
     seed = [1, 2, 3]
     time_limit = [30]
 
-Grid parameters (:data:`PARAMETERS`): ``budget`` (minutes) replaces the instance's budget;
+Grid parameters (:data:`PARAMETERS`): ``budget`` replaces the instance's budget (in its unit:
+minutes, or Wh for a scenario with ``energy_wh``); ``hover`` (minutes) the hover time at every
+location but the start and the end;
 ``capacity`` the cache capacity; ``files``, ``exponent`` and ``locality`` the Zipf catalogue's
 settings (a Zipf ``[caching]`` table is needed); ``n`` the generator's number of locations;
 ``seed`` seeds every generated part (the generator's locations, the Zipf catalogue) and the
@@ -85,6 +87,7 @@ class Parameter:
 
 PARAMETERS: dict[str, Parameter] = {
     "budget": Parameter(lambda v: _number(v) and v >= 0, "a non-negative number"),
+    "hover": Parameter(lambda v: _number(v) and v >= 0, "a non-negative number of minutes"),
     "capacity": Parameter(lambda v: _number(v) and v >= 0, "a non-negative number", "caching"),
     "files": Parameter(lambda v: _integer(v) and v >= 1, "a positive integer", "zipf"),
     "exponent": Parameter(lambda v: _number(v) and v >= 0, "a non-negative number", "zipf"),
@@ -367,6 +370,8 @@ def build_problem(base: Mapping[str, Any], params: Mapping[str, Any]):
         demand = None if catalogue is None else catalogue.demand
     if "budget" in params:
         instance = instance.with_budget(params["budget"])
+    if "hover" in params:
+        instance = instance.with_hover(params["hover"])
     zipf_keys = {"files", "exponent", "locality"} & set(params)
     rebuild = catalogue is None or zipf_keys or (seed is not None and "zipf" in (table or {}))
     if table is not None and rebuild:
