@@ -134,9 +134,12 @@ def plot_tour(
     ax.scatter(*start, marker="s", s=90, color="tab:red", zorder=5, label="start")
     if not instance.closed:
         ax.scatter(*end, marker="D", s=80, color="tab:green", zorder=5, label="end")
-    title = f"{result.method}: score {result.score:.4g}, time {result.length:.4g}"
+    spent = "energy" if getattr(instance.metric, "unit", "min") == "Wh" else "time"
+    title = f"{result.method}: score {result.score:.4g}, {spent} {result.length:.4g}"
     if instance.budget:
         title += f" / {instance.budget:.4g}"
+    if spent == "energy":
+        title += " Wh"
     ax.set_title(f"{instance.name + ' - ' if instance.name else ''}{title} ({result.status})")
     if result.cache is not None:
         # beside the map, not on it: the box would hide locations

@@ -263,3 +263,15 @@ def test_with_hover_keeps_flight_and_energy():
     assert isinstance(instance.with_budget(3.0).with_hover(0.0).metric, MissionCost)  # energy
     plain = ct.paper_instance(5, 3.0, seed=0)
     assert plain.with_hover(1.0).with_hover(0.0).metric is plain.metric
+
+
+def test_paris_codesign_scenario():
+    from cachetraj.caching.check import check_caching_result
+
+    scenario = ct.load_scenario(SCENARIOS / "paris-codesign.toml")
+    instance, catalogue = scenario.instance, scenario.catalogue
+    assert catalogue is not None and instance.metric.energy is not None
+    result = ct.solve_caching(instance, catalogue, method="most-popular")
+    check_caching_result(instance, catalogue, result)
+    checked = ct.check(instance, result.tour)
+    assert checked.energy <= 60.0 + ct.BUDGET_TOL and checked.hover == result.visited - 1
