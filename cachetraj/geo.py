@@ -18,6 +18,9 @@ import numpy as np
 
 from cachetraj.errors import InputError
 
+#: the coordinate columns and the largest absolute value of each, degrees
+LATLON_LIMITS = (("lat", 90.0), ("lon", 180.0))
+
 
 @cache
 def _geod() -> Any:
@@ -31,7 +34,7 @@ def check_latlon(latlon: Any, *, source: str | None = None, what: str = "locatio
     latlon = np.array(latlon, dtype=float)
     if latlon.ndim != 2 or latlon.shape[1] != 2 or not np.isfinite(latlon).all():
         raise InputError("must be finite (lat, lon) pairs", source=source, field="lat, lon")
-    for column, name, limit in ((0, "lat", 90.0), (1, "lon", 180.0)):
+    for column, (name, limit) in enumerate(LATLON_LIMITS):
         bad = np.abs(latlon[:, column]) > limit
         if bad.any():
             k = int(np.argmax(bad))

@@ -39,6 +39,7 @@ import numpy as np
 from cachetraj.energy import SPEED_RULES, RotaryWing
 from cachetraj.errors import InputError, check_keys
 from cachetraj.generate import paper_instance
+from cachetraj.geo import LATLON_LIMITS
 from cachetraj.instance import Instance
 from cachetraj.io.files import read_text
 from cachetraj.io.tables import number_column, read_table
@@ -287,7 +288,7 @@ class _Locations:
 
 
 PLANAR_COLUMNS = ("x_km", "y_km")
-GEO_COLUMNS = ("lat", "lon")
+GEO_COLUMNS = tuple(column for column, _ in LATLON_LIMITS)
 
 
 def _read_locations(file: Any, base_dir: Path, caching: bool, source: str) -> _Locations:
@@ -308,12 +309,10 @@ def _read_locations(file: Any, base_dir: Path, caching: bool, source: str) -> _L
             source=table_source,
         )
     if not (planar or geographic):
-        columns = PLANAR_COLUMNS if any(c in frame.columns for c in PLANAR_COLUMNS) else None
-        missing = [c for c in (columns or PLANAR_COLUMNS) if c not in frame.columns]
+        missing = [column for column in PLANAR_COLUMNS if column not in frame.columns]
+        other = " (or lat, lon in WGS84 degrees)" if len(missing) == len(PLANAR_COLUMNS) else ""
         raise InputError(
-            f"missing column(s) {', '.join(missing)}"
-            + ("" if columns else " (or lat, lon in WGS84 degrees)")
-            + f"; found {', '.join(frame.columns)}",
+            f"missing column(s) {', '.join(missing)}{other}; found {', '.join(frame.columns)}",
             source=table_source,
         )
     if value_column not in frame.columns:
@@ -345,7 +344,7 @@ def _read_locations(file: Any, base_dir: Path, caching: bool, source: str) -> _L
     columns = PLANAR_COLUMNS if planar else GEO_COLUMNS
     points = np.column_stack([number_column(frame, column, table_source) for column in columns])
     if geographic:
-        for k, (column, limit) in enumerate(zip(GEO_COLUMNS, (90.0, 180.0), strict=True)):
+        for k, (column, limit) in enumerate(LATLON_LIMITS):
             bad = np.abs(points[:, k]) > limit
             if bad.any():
                 first = int(np.argmax(bad))
@@ -442,7 +441,7 @@ def _origin(value: Any, source: str) -> tuple[float, float]:
         )
     check_keys(value, GEO_COLUMNS, source=source, prefix=f"{field}.")
     point = []
-    for key, limit in zip(GEO_COLUMNS, (90.0, 180.0), strict=True):
+    for key, limit in LATLON_LIMITS:
         if key not in value:
             raise InputError("missing", source=source, field=f"{field}.{key}")
         number = _number(value[key], f"{field}.{key}", source)
