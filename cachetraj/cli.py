@@ -92,20 +92,36 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--engine", help="engine of the exact method (e.g. highs-loop)")
     parser.add_argument(
-        "--budget", type=float, help="override the file's budget (scenarios: minutes)"
+        "--budget",
+        type=float,
+        help="override the file's budget (scenarios: minutes, or Wh with [uav] energy_wh)",
     )
     parser.add_argument("--time-limit", type=float, metavar="S", help="wall-clock seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed of randomised methods")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
     parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
+    parser.add_argument(
+        "--export",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="OUT",
+        help=(
+            "write the tour as a mission or map, by extension: .plan (QGroundControl), "
+            ".waypoints (QGC WPL 110), .geojson, .kml; needs lat, lon locations or "
+            "[locations] origin (repeatable)"
+        ),
+    )
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")
     parser.set_defaults(run=run_solve)
 
 
 def run_solve(args: argparse.Namespace) -> int:
     """``cachetraj solve``: read, solve, report; outputs are checked before the solve."""
-    outputs = [path for path in (args.csv, args.plot) if path is not None]
+    from cachetraj.mission import check_export, export_mission
+
+    outputs = [path for path in (args.csv, args.plot, *args.export) if path is not None]
     for path in outputs:
         _check_output(path, args.force)
     if args.plot is not None:
@@ -117,7 +133,9 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
 
-    instance, catalogue, unit = _load(args.path)
+    instance, catalogue, unit, altitude = _load(args.path)
+    for path in args.export:
+        check_export(path, instance, source=str(args.path))
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
@@ -135,17 +153,23 @@ def run_solve(args: argparse.Namespace) -> int:
         report.write_tour_csv(args.csv, instance, result, force=args.force)
     if args.plot is not None:
         _write_plot(args.plot, instance, result, catalogue)
+    for path in args.export:
+        export_mission(
+            path, instance, result, altitude_m=altitude, catalogue=catalogue, force=args.force
+        )
     return 0
 
 
-def _load(path: Path) -> tuple[Any, Any, str]:
-    """Instance, caching catalogue (or ``None``) and time unit of a file."""
+def _load(path: Path) -> tuple[Any, Any, str, float]:
+    """Instance, caching catalogue (or ``None``), budget unit and mission altitude of a file."""
     from cachetraj.io import load_scenario, read_instance
+    from cachetraj.mission import DEFAULT_ALTITUDE_M
 
     if path.suffix.lower() == ".toml":
         scenario = load_scenario(path)
-        return scenario.instance, scenario.catalogue, " min"
-    return read_instance(path), None, ""
+        uav = scenario.uav
+        return scenario.instance, scenario.catalogue, f" {uav.budget_unit}", uav.altitude_m
+    return read_instance(path), None, "", DEFAULT_ALTITUDE_M
 
 
 def _solver(args: argparse.Namespace, catalogue: Any):
@@ -236,7 +260,7 @@ def run_check(args: argparse.Namespace) -> int:
     from cachetraj.check import check
     from cachetraj.errors import TourError
 
-    instance, _, unit = _load(args.path)
+    instance, _, unit, _ = _load(args.path)
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     tokens = args.tour.replace(",", " ").split() if args.tour is not None else _csv_ids(args.csv)

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from cachetraj.errors import InputError
+from cachetraj.mission import open_output
 
 
 def summary(instance: Any, result: Any, *, unit: str = "") -> str:
@@ -56,16 +56,18 @@ def write_tour_csv(path: Path, instance: Any, result: Any, *, force: bool = Fals
 
     ``score`` is what the stop adds (a location counts once, so a closed tour's return to the
     start adds 0: the column sums to the tour's score, for a caching result to the collected
-    demand); ``time`` is the cumulative travel time on arrival. ``x``, ``y`` are empty for
-    instances without coordinates.
+    demand); ``time`` is the cumulative mission time on arrival: flight plus the hover at the
+    stops before (the metric's time unit, also for an energy budget). ``x``, ``y`` are empty
+    for instances without coordinates.
     """
-    mode = "w" if force else "x"
-    try:
-        handle = path.open(mode, newline="", encoding="utf-8")
-    except FileExistsError:
-        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
+    handle = open_output(path, force, newline="")
     stops = [instance.index(location) for location in result.tour]
-    steps = instance.metric.pairs(np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int))
+    steps = instance.metric.flight.pairs(
+        np.array(stops[:-1], dtype=int), np.array(stops[1:], dtype=int)
+    )
+    hover = getattr(instance.metric, "hover", None)
+    if hover is not None and stops:
+        steps = steps + hover[stops[:-1]]  # the hover at a stop delays every later arrival
     arrival = np.concatenate([[0.0], np.cumsum(steps)]) if stops else []
     with handle:
         writer = csv.writer(handle)

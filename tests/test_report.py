@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from cachetraj import report
+from cachetraj.errors import InputError
 from cachetraj.experiments.analysis import result_from_row
 from cachetraj.methods import solve
 from cachetraj.result import ROW_COLUMNS, Result
@@ -37,5 +38,5 @@ def test_summary_and_tour_csv(tiny_closed, tmp_path):
     rows = list(csv.DictReader(path.read_text().splitlines()))
     assert sum(float(r["score"]) for r in rows) == pytest.approx(result.score)
     assert math.isclose(float(rows[-1]["time"]), result.length)
-    with pytest.raises(report.InputError, match="exists"):
+    with pytest.raises(InputError, match="exists"):
         report.write_tour_csv(path, tiny_closed, result)
