@@ -61,6 +61,7 @@ def build_caching_model(
     *,
     rewards: Literal["location", "pairs"] = "location",
     dominance: bool = False,
+    formulation: str = "lazy",
 ) -> pyo.ConcreteModel:
     """Build the joint model of ``instance`` and ``catalogue`` (see the module docstring).
 
@@ -75,6 +76,11 @@ def build_caching_model(
         With the location form: fix ``cached`` at 0 for files no optimal cache needs and
         add ``dominance`` rows ``cached[f] <= cached[g]``
         (:mod:`cachetraj.caching.dominance`); they keep an optimal solution, not all.
+    formulation
+        Subtour elimination of the underlying UTD model, passed to
+        :func:`~cachetraj.models.build_utd_model`: ``"lazy"`` (the default; cuts added by an
+        engine, so a plain ``SolverFactory`` solve is only a bound) or ``"flow"`` (complete:
+        any MILP solver solves the model as it is).
 
     Returns
     -------
@@ -88,7 +94,7 @@ def build_caching_model(
         choices = ", ".join(REWARD_FORMS)
         raise InputError(f"unknown reward form {rewards!r}; choose {choices}", field="rewards")
     check_alignment(instance, catalogue)
-    m = build_utd_model(instance)
+    m = build_utd_model(instance, formulation=formulation)
     m.catalogue = catalogue
     m.rewards = rewards
     m.F = pyo.Set(initialize=range(catalogue.n_files), ordered=True)

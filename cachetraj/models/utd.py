@@ -9,10 +9,24 @@ Directed-flow formulation with arc variables ``x[i, j]`` and visit variables ``y
 * ``sum d[i, j] x[i, j] <= budget + MODEL_SLACK`` (the checker allows ``BUDGET_TOL``);
 * maximise ``sum score[i] y[i]`` (start and end are fixed visited; their score is constant).
 
-Subtour elimination uses a valid cut form, not the paper's printed (wrong)
-one: for ``S`` avoiding start and end and ``k`` in ``S``,
-``sum_{i in S, j not in S} x[i, j] >= y[k]``. They live in ``model.subtour_cuts``, empty at
-build time and filled lazily by the solvers (:func:`add_subtour_cut`).
+Subtour elimination comes in two formulations (``formulation=``):
+
+``"lazy"`` (default, for the engines)
+    Subtour cuts of a valid form, not the paper's printed (wrong) one: for ``S`` avoiding
+    start and end and ``k`` in ``S``, ``sum_{i in S, j not in S} x[i, j] >= y[k]``. They
+    live in ``model.subtour_cuts``, **empty at build time** and filled lazily by an engine
+    (:func:`add_subtour_cut`; ``cachetraj.solve_model``). Handed to a plain MILP solver as
+    built, this model is a relaxation: its "optimal" tour may include disjoint cycles and
+    overstate the score.
+``"flow"`` (complete)
+    Single-commodity flow: the start sends one unit to every visited location along the
+    chosen arcs, ``flow[i, j] <= (M - 1) x[i, j]`` (``flow[s, j] <= M x[s, j]``), ``M`` the
+    number of locations other than the start a tour may visit; every location other than
+    the start keeps one unit, ``inflow - outflow = y[i]`` (rows ``flow_balance``). A
+    cycle that avoids the start could receive no flow, so every integer solution is one
+    tour: any Pyomo MILP solver (``appsi_highs``, ``scip``, ...) solves this model
+    correctly as it is. Weaker LP bound than the cuts (slower on large instances); the
+    engines accept it too (its cuts are then redundant).
 
 Locations that fit in no tour (shortest times ``s -> i -> e`` over the budget) keep their
 ``y`` fixed at 0 and arcs that fit in no tour are not created, so the model stays exact while
@@ -105,8 +119,19 @@ def _arcs(instance: Instance, prune: bool) -> tuple[list[tuple[int, int]], np.nd
     return arcs, ok
 
 
-def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteModel:
+#: Subtour-elimination formulations of :func:`build_utd_model`.
+FORMULATIONS = ("lazy", "flow")
+
+
+def build_utd_model(
+    instance: Instance, *, prune: bool = True, formulation: str = "lazy"
+) -> pyo.ConcreteModel:
     """Build the UTD model of ``instance``.
+
+    The default ``formulation="lazy"`` has no subtour elimination until an engine adds
+    cuts: solve it with ``cachetraj.solve_model`` (or ``ct.solve``), not with a plain
+    ``SolverFactory``, whose answer would be an upper bound only. ``formulation="flow"``
+    is complete: any MILP solver solves it as it is.
 
     Parameters
     ----------
@@ -114,15 +139,24 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
         The instance (its dense travel-time matrix is used).
     prune
         Drop arcs and fix visits that no tour within the budget can use (exact).
+    formulation
+        ``"lazy"`` (subtour cuts added by an engine, the default) or ``"flow"``
+        (single-commodity flow, complete); see the module docstring.
 
     Returns
     -------
     pyomo.environ.ConcreteModel
         Components: ``N`` (location indices), ``A`` (arcs), ``x``, ``y``, ``d``, ``score``,
         ``flow_out``, ``flow_in``, ``start_once``, ``budget_limit``, ``subtour_cuts``
-        (empty), ``objective``. Plain attributes ``instance``, ``start``, ``end``,
-        ``arcs_out`` and ``arcs_in`` describe the graph for the cut separators.
+        (empty), ``objective``; with ``formulation="flow"`` also ``flow`` and
+        ``flow_balance``. Plain attributes ``instance``, ``start``, ``end``, ``arcs_out``,
+        ``arcs_in`` describe the graph for the cut separators, ``formulation`` the form.
     """
+    if formulation not in FORMULATIONS:
+        raise InputError(
+            f"unknown formulation {formulation!r}; choose {', '.join(FORMULATIONS)}",
+            field="formulation",
+        )
     s, e = instance.start, instance.end
     arcs, ok = _arcs(instance, prune)
     times = instance.times
@@ -171,8 +205,32 @@ def build_utd_model(instance: Instance, *, prune: bool = True) -> pyo.ConcreteMo
     length = sum(m.d[a] * m.x[a] for a in m.A)
     m.budget_limit = pyo.Constraint(rule=_relation(length <= instance.budget + MODEL_SLACK))
     m.subtour_cuts = pyo.ConstraintList()
+    m.formulation = formulation
+    if formulation == "flow":
+        _add_flow(m, ok)
     m.objective = pyo.Objective(expr=sum(m.score[i] * m.y[i] for i in m.N), sense=pyo.maximize)
     return m
+
+
+def _add_flow(m: pyo.ConcreteModel, ok: np.ndarray) -> None:
+    """Single-commodity flow rows (see the module docstring): complete subtour elimination."""
+    s = m.start
+    # locations other than the start a tour may visit (a path's end included)
+    receivers = int(ok.sum()) - 1
+    capacity = {a: float(receivers if a[0] == s else max(receivers - 1, 0)) for a in m.A}
+    m.flow = pyo.Var(m.A, bounds=lambda m, i, j: (0.0, capacity[i, j]))
+    m.flow_capacity = pyo.Constraint(
+        m.A, rule=lambda m, i, j: m.flow[i, j] <= capacity[i, j] * m.x[i, j]
+    )
+
+    def balance_rule(m, i):
+        if i == s or not ok[i]:
+            return pyo.Constraint.Skip
+        inflow = sum(m.flow[j, i] for j in m.arcs_in[i])
+        outflow = sum(m.flow[i, j] for j in m.arcs_out[i])
+        return _relation(inflow - outflow == m.y[i])
+
+    m.flow_balance = pyo.Constraint(m.N, rule=balance_rule)
 
 
 def _relation(relation):
