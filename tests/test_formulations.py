@@ -12,6 +12,7 @@ from test_caching_solve import brute_force_optimum, random_problem
 from cachetraj import InputError, build_caching_model, build_utd_model, solve
 from cachetraj.models.utd import tour_from_values
 
+
 def plain_solve(model) -> str:
     """``SolverFactory('appsi_highs').solve(model)`` as a user writes it; the condition."""
     results = pyo.SolverFactory("appsi_highs").solve(model, load_solutions=False)
