@@ -22,6 +22,7 @@ from cachetraj.io import Scenario, load_scenario, read_instance, read_kul, read_
 from cachetraj.methods import METHODS, solve
 from cachetraj.models import add_subtour_cut, build_utd_model
 from cachetraj.result import Result
+from cachetraj.solvers.extended import solve_model
 from cachetraj.version import __version__
 
 __all__ = [
@@ -56,6 +57,7 @@ __all__ = [
     "read_oplib",
     "solve",
     "solve_caching",
+    "solve_model",
     "__version__",
     "zipf_catalogue",
 ]

@@ -42,7 +42,8 @@ def solve(
     Parameters
     ----------
     instance
-        The instance.
+        The instance; or a UTD-structured Pyomo model, which goes to
+        :func:`cachetraj.solve_model` (methods ``exact`` and ``highs-loop``).
     method
         A key of :data:`METHODS` (``exact``, ``greedy``, ``heuristic``, ...).
     time_limit
@@ -57,7 +58,25 @@ def solve(
     InputError
         For an unknown method or an option the method does not take (with a spelling hint).
     """
+    if not isinstance(instance, Instance) and hasattr(instance, "component_data_objects"):
+        return _solve_pyomo_model(instance, method, time_limit=time_limit, seed=seed, **options)
     return METHODS.call(method, instance, time_limit=time_limit, seed=seed, **options)
+
+
+def _solve_pyomo_model(model, method: str, **options: Any) -> Result:
+    """``solve(model)``: a Pyomo model goes to :func:`cachetraj.solvers.extended.solve_model`
+    (``exact``, with its ``engine``, or ``highs-loop``)."""
+    from cachetraj.errors import InputError
+    from cachetraj.solvers.extended import solve_model
+
+    if method not in ("exact", "highs-loop"):
+        raise InputError(
+            f"a Pyomo model is solved by an exact engine, not by {method!r}: use "
+            "method='exact' (engine='scip' or 'highs-loop') or cachetraj.solve_model",
+            field="method",
+        )
+    engine = options.pop("engine", "scip" if method == "exact" else "highs-loop")
+    return solve_model(model, engine, **options)
 
 
 def method_function(method: str):

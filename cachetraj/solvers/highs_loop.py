@@ -38,6 +38,13 @@ from cachetraj.models.utd import (
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome, Incumbent, proven
+from cachetraj.solvers.rows import (
+    model_rows,
+    objective_value,
+    set_tour,
+    tour_determined,
+    violated_rows,
+)
 from cachetraj.solvers.separation import integer_subtours
 
 METHOD = "exact/highs-loop"
@@ -148,6 +155,7 @@ def solve_model_by_cuts(
     cuts_per_subtour: Literal["one", "all"] = "one",
     warm_start: bool = True,
     root_cuts: bool = True,
+    check_rows: bool = False,
     verbose: bool = False,
 ) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by the lazy subtour-cut loop on HiGHS.
@@ -177,6 +185,15 @@ def solve_model_by_cuts(
     mip_gap, cuts_per_subtour, warm_start, root_cuts
         As for :func:`solve_highs_loop`; ``"one"`` cuts at the node of highest instance
         score.
+    check_rows
+        Accept an incumbent only if it satisfies every active row of the model
+        (:func:`~cachetraj.solvers.rows.violated_rows`), valued by the model's objective:
+        for a model whose rows and objective use only ``x`` and ``y``, every round's tour
+        (and ``start_tour``) set into them; otherwise only a round's whole solution when it
+        is one tour. The best solution's values are loaded into the model at the end.
+        ``objective_of`` and ``start_values`` are not used. (``False``: the tours are
+        checked against the budget only, valued by ``objective_of``: right for the UTD and
+        the caching model as built, not for rows an analyst added.)
     verbose
         Print HiGHS's log and a line per round.
 
@@ -199,10 +216,42 @@ def solve_model_by_cuts(
     if cuts_per_subtour not in ("one", "all"):
         raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
     instance = model.instance
-    best = Incumbent(instance, objective_of, start_tour)
     stats = {"rounds": 0, "cuts": 0, "nogoods": 0, "highs_s": 0.0}
+    if check_rows:
+        rows = model_rows(model)
+        determined = tour_determined(model, rows)
+        best = Incumbent(instance)
+        best_values: list[tuple[Any, Any]] = []
+        objective_of, start_values = None, None
+
+        def accept_tour(tour: Sequence[int]) -> bool:
+            """Set ``tour`` into ``x`` and ``y``; keep it if it satisfies every row."""
+            if not determined or not instance.fits(tour):
+                return False
+            set_tour(model, tour)
+            if violated_rows(rows):
+                return False
+            if best.accept(tour, objective_value(model)):
+                best_values[:] = _values(model)
+            return True
+
+        def accept_solution(tour: Sequence[int]) -> bool:
+            """Keep the loaded solution (one tour) if it satisfies every row."""
+            if not instance.fits(tour) or violated_rows(rows):
+                return False
+            if best.accept(tour, objective_value(model)):
+                best_values[:] = _values(model)
+            return True
+
+        if start_tour is not None:
+            accept_tour(start_tour)
+    else:
+        best = Incumbent(instance, objective_of, start_tour)
 
     def finish(status: str) -> EngineOutcome:
+        if check_rows:
+            for var, value in best_values:
+                var.set_value(value, skip_validation=True)
         if status == "optimal":
             final = best.value
         elif best.tour is None:
@@ -220,9 +269,11 @@ def solve_model_by_cuts(
     def met() -> bool:
         return best.tour is not None and proven(bound, best.value)
 
-    if len(model.A) == 0:  # nothing in reach: the empty closed tour is the only tour
+    if len(model.A) == 0 and not (check_rows and not determined):
+        # nothing in reach: the empty closed tour is the only tour
         if model.start == model.end:
-            best.offer([model.start, model.end])
+            empty = [model.start, model.end]
+            accept_tour(empty) if check_rows else best.offer(empty)
         return finish("optimal" if best.tour is not None else "infeasible")
     if met():  # the start tour visits every location in reach
         return finish("optimal")
@@ -244,7 +295,11 @@ def solve_model_by_cuts(
                 return finish("time_limit")
             solver.config.time_limit = remaining
         if warm_start and best.tour is not None:
-            _set_start(model, best.tour, start_values)
+            if check_rows:  # the best solution, every variable of it
+                for var, value in best_values:
+                    var.set_value(value, skip_validation=True)
+            else:
+                _set_start(model, best.tour, start_values)
         tick = time.perf_counter()
         results = solver.solve(model)
         stats["highs_s"] += time.perf_counter() - tick
@@ -262,8 +317,14 @@ def solve_model_by_cuts(
         primals = solver.get_primals(vars_to_load=arc_vars)
         values = {a: primals[v] for a, v in zip(arcs, arc_vars, strict=True)}
         tour = tour_from_values(model, values)
-        fits = best.offer(tour)
         subtours = integer_subtours(values, model.start, model.end)
+        if not check_rows:
+            fits = best.offer(tour)
+        elif subtours:
+            fits = accept_tour(tour)
+        else:
+            _load_rounded(solver, model)
+            fits = accept_solution(tour) or accept_tour(tour)
         if condition == TerminationCondition.maxTimeLimit:
             return finish("time_limit")
         new_rows = []
@@ -271,7 +332,7 @@ def solve_model_by_cuts(
             targets = subset if cuts_per_subtour == "all" else [_best_node(instance, subset)]
             new_rows.extend(add_subtour_cut(model, subset, k) for k in sorted(targets))
         stats["cuts"] += len(new_rows)
-        if not subtours and not fits:
+        if not subtours and not fits and not instance.fits(tour):
             new_rows.append(_nogood(model, tour))
             stats["nogoods"] += 1
         if verbose:
@@ -282,6 +343,23 @@ def solve_model_by_cuts(
         if not new_rows:
             return finish("optimal" if met() else "feasible")
         solver.add_constraints(new_rows)
+
+
+def _values(model: pyo.ConcreteModel) -> list[tuple[Any, Any]]:
+    """Every unfixed variable of ``model`` with its value."""
+    return [
+        (var, var.value)
+        for var in model.component_data_objects(pyo.Var, descend_into=True)
+        if not var.fixed
+    ]
+
+
+def _load_rounded(solver: Highs, model: pyo.ConcreteModel) -> None:
+    """Load HiGHS's solution into the model, integer variables rounded."""
+    for var, value in solver.get_primals().items():
+        if value is not None and (var.is_binary() or var.is_integer()):
+            value = round(value)
+        var.set_value(value, skip_validation=True)
 
 
 def _persistent_highs(

@@ -79,6 +79,13 @@ class Incumbent:
         self.tour = None if tour is None else list(tour)
         self.value = -math.inf if tour is None else self.objective_of(tour)
 
+    def accept(self, tour: Sequence[int], value: float) -> bool:
+        """Keep ``tour`` with ``value`` (checked by the caller) if it beats the incumbent."""
+        if self.tour is None or value > self.value:
+            self.tour, self.value = list(tour), value
+            return True
+        return False
+
     def offer(self, tour: Sequence[int]) -> bool:
         """Keep ``tour`` if it fits the budget and beats the incumbent; say if it fits."""
         if not self.instance.fits(tour):
