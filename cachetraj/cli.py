@@ -33,9 +33,10 @@ COMMANDS: dict[str, str] = {
 }
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, *, prog: str = "cachetraj") -> int:
     """Run the command line; returns the exit status (0 success, 2 bad input)."""
-    args = build_parser().parse_args(argv)
+    args = build_parser(prog=prog).parse_args(argv)
+    _configure_logging(args.verbose)
     try:
         return args.run(args)
     except InputError as error:
@@ -47,20 +48,50 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail("interrupted", status=130)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(prog: str = "cachetraj") -> argparse.ArgumentParser:
     """The argument parser with every registered subcommand."""
     from cachetraj.version import __version__
 
     parser = argparse.ArgumentParser(
-        prog="cachetraj",
+        prog=prog,
         description="UAV trajectory design (orienteering) jointly with content caching.",
     )
     parser.add_argument("--version", action="version", version=f"cachetraj {__version__}")
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="more detail on stderr (each step of a solve); progress shows without it",
+    )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for target in COMMANDS.values():
         module, name = target.split(":")
         getattr(importlib.import_module(module), name)(subparsers)
     return parser
+
+
+def _configure_logging(verbose: int) -> None:
+    """The ``cachetraj`` logger to stderr: progress and notices by default (INFO), each
+    step with ``-v`` (DEBUG). Nothing of it goes to stdout, so ``--json`` stays valid."""
+    import logging
+
+    class Stderr(logging.StreamHandler):
+        """Writes to the current ``sys.stderr`` (tests and callers may swap it)."""
+
+        def emit(self, record: logging.LogRecord) -> None:
+            self.stream = sys.stderr
+            super().emit(record)
+
+    logger = logging.getLogger("cachetraj")
+    for old in [h for h in logger.handlers if getattr(h, "cachetraj_cli", False)]:
+        logger.removeHandler(old)
+    handler = Stderr()
+    handler.setFormatter(logging.Formatter("cachetraj: %(message)s"))
+    handler.cachetraj_cli = True  # type: ignore[attr-defined]
+    logger.addHandler(handler)
+    logger.propagate = False
+    logger.setLevel(logging.DEBUG if verbose else logging.INFO)
 
 
 def _fail(message: str, status: int = 2) -> int:
@@ -140,6 +171,10 @@ def run_solve(args: argparse.Namespace) -> int:
 
 def _load(path: Path) -> tuple[Any, Any, str]:
     """Instance, caching catalogue (or ``None``) and time unit of a file."""
+    from cachetraj.readers import read_text
+
+    if path.suffix.lower() in (".toml", ".oplib", ".txt"):
+        read_text(path)  # a missing or unreadable file is reported before the readers load
     from cachetraj.io import load_scenario, read_instance
 
     if path.suffix.lower() == ".toml":

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -178,6 +178,19 @@ class Result:
             runtime_s=float(row.get("runtime_s", 0.0)),
             cache=None if cache is None else tuple(cache),
         )
+
+
+def results_frame(results: Iterable[Result]):
+    """The results as a pandas ``DataFrame``, one row each: ``method``, the
+    :data:`ROW_COLUMNS` (``tour`` and ``cache`` as lists of ids) and ``stats`` (a dict).
+
+    ``frame.to_parquet(path)`` stores it (needs the ``parquet`` extra, pyarrow);
+    :meth:`Result.from_row` reads a row back.
+    """
+    import pandas as pd
+
+    rows = [{"method": r.method, **r.to_row(), "stats": dict(r.stats)} for r in results]
+    return pd.DataFrame(rows, columns=["method", *ROW_COLUMNS, "stats"])
 
 
 def _missing(value: Any) -> bool:

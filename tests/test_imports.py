@@ -43,7 +43,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("caching", ("caching",)),
     ("io", ("io",)),
     ("experiments", ("experiments",)),
-    ("cli", ("cli", "cli_experiments")),
+    ("cli", ("cli", "cli_experiments", "__main__")),
 ]
 
 

@@ -22,8 +22,10 @@ that depends on the seed alone.
 from __future__ import annotations
 
 import functools
+import logging
 import time
 from collections.abc import Hashable, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -35,6 +37,8 @@ from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import Instance
 from cachetraj.result import Result
+
+log = logging.getLogger(__name__)
 
 #: Time limit when none is given (and no iteration budget either).
 DEFAULT_TIME_LIMIT = 0.5
@@ -58,7 +62,9 @@ def heuristic(
     instance
         The instance (closed tour or path).
     time_limit
-        Wall-clock seconds. ``None``: :data:`DEFAULT_TIME_LIMIT`, or no limit if
+        Wall-clock seconds of the search. Loading the compiled search (or compiling it, the
+        first time after an installation) comes before the clock starts and is reported as
+        ``stats["load_s"]``. ``None``: :data:`DEFAULT_TIME_LIMIT`, or no limit if
         ``max_iterations`` is given.
     seed
         Seed of every random choice.
@@ -78,14 +84,37 @@ def heuristic(
     -------
     Result
         Status ``feasible`` (no bound), or ``infeasible`` if even ``(start, end)`` is over the
-        budget. ``stats`` holds the iterations run and the one that found the best tour.
+        budget. ``stats`` holds the iterations run, the one that found the best tour and
+        ``load_s``.
     """
+    if large is None:
+        large = instance.n > DENSE_LIMIT and instance.coords is not None
+    load_s = 0.0 if large else warm_up()
+    return _heuristic(
+        instance,
+        time_limit=time_limit,
+        seed=seed,
+        max_iterations=max_iterations,
+        initial=initial,
+        large=large,
+        load_s=load_s,
+    )
+
+
+def _heuristic(
+    instance: Instance,
+    *,
+    time_limit: float | None,
+    seed: int,
+    max_iterations: int | None,
+    initial: Sequence[Hashable] | None,
+    large: bool,
+    load_s: float = 0.0,
+) -> Result:
     began = time.perf_counter()
     if time_limit is None and max_iterations is None:
         time_limit = DEFAULT_TIME_LIMIT
     deadline = np.inf if time_limit is None else began + time_limit
-    if large is None:
-        large = instance.n > DENSE_LIMIT and instance.coords is not None
     if large:
         return large_heuristic(
             instance, deadline=deadline, seed=seed, max_iterations=max_iterations, began=began
@@ -101,7 +130,7 @@ def heuristic(
         method="heuristic",
         status="feasible",
         runtime_s=time.perf_counter() - began,
-        stats={"iterations": iterations, "best_iteration": found},
+        stats={"iterations": iterations, "best_iteration": found, "load_s": load_s},
     )
 
 
@@ -116,14 +145,30 @@ def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.
     return np.array([instance.index(location) for location in initial])
 
 
+def _compiled() -> bool:
+    """Whether the search's machine code is on disk (else the next call compiles it)."""
+    return any((Path(__file__).parent / "__pycache__").glob("search.*.nbi"))
+
+
 @functools.cache
 def warm_up() -> float:
     """Load (or compile) the search's machine code; seconds it took, the first time per
-    process (0 after). Callers with a time limit call it before their clock starts."""
+    process (0 after). Callers with a time limit call it before their clock starts. A
+    compilation (the first run after an installation or a change of the sources) is
+    announced on the ``cachetraj`` logger (INFO; the CLI shows it on stderr) with its
+    duration."""
+    compiling = not _compiled()
+    if compiling:
+        log.info("compiling the local search (once per installation, about 20 s) ...")
     began = time.perf_counter()
     # enough locations, and a budget tight enough, that every move and repair runs
     angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
     coords = np.column_stack([np.cos(angles), np.sin(angles)]) * np.linspace(0.2, 1.0, 16)[:, None]
     tiny = Instance.from_coordinates(coords, np.linspace(1.0, 2.0, 16), budget=3.0)
-    heuristic(tiny, max_iterations=50, seed=0)
-    return time.perf_counter() - began
+    _heuristic(tiny, time_limit=None, seed=0, max_iterations=50, initial=None, large=False)
+    seconds = time.perf_counter() - began
+    if compiling:
+        log.info("compiled the local search in %.1f s", seconds)
+    else:
+        log.debug("loaded the compiled local search in %.2f s", seconds)
+    return seconds

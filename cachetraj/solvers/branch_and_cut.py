@@ -31,6 +31,7 @@ import pyomo.environ as pyo
 from pyscipopt import SCIP_RESULT, Conshdlr, Sepa
 
 from cachetraj.heuristics.construct import heuristic_start, optional_reachable, visit_all_tour
+from cachetraj.heuristics.ils import warm_up
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import build_utd_model, check_utd_model, tour_from_values
 from cachetraj.result import Result
@@ -585,14 +586,16 @@ def solve_scip(
         ``optimal`` (proven, ``bound = score``), ``time_limit`` (best tour, SCIP's bound),
         ``feasible`` (only if SCIP's tour overran the budget beyond ``BUDGET_TOL``: the start
         tour, with SCIP's bound) or ``infeasible``. ``stats`` holds nodes, cuts by kind,
-        separation calls, root bound and times.
+        separation calls, root bound and times; ``load_s``, loading the compiled start
+        heuristic, comes before the clock (as for the ``heuristic`` method).
     """
+    load_s = warm_up() if incumbent else 0.0
     began = time.perf_counter()
 
     def elapsed() -> float:
         return time.perf_counter() - began
 
-    stats: dict[str, Any] = {}
+    stats: dict[str, Any] = {"load_s": load_s}
     if trivial:
         everything = visit_all_tour(instance)
         stats["trivial"] = everything is not None
