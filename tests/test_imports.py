@@ -34,6 +34,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "readers",
             "report",
             "plot",
+            "progress",
         ),
     ),
     ("models", ("models",)),

@@ -28,12 +28,13 @@ from typing import Any, Protocol
 
 import numpy as np
 import pyomo.environ as pyo
-from pyscipopt import SCIP_RESULT, Conshdlr, Sepa
+from pyscipopt import SCIP_EVENTTYPE, SCIP_RESULT, Conshdlr, Eventhdlr, Sepa
 
 from cachetraj.heuristics.construct import heuristic_start, optional_reachable, visit_all_tour
 from cachetraj.heuristics.ils import warm_up
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import build_utd_model, check_utd_model, tour_from_values
+from cachetraj.progress import Progress
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome
@@ -307,6 +308,31 @@ class _SeparatorPlugin(Sepa):
         return {"result": SCIP_RESULT.SEPARATED if found else SCIP_RESULT.DIDNOTFIND}
 
 
+class _ProgressEvents(Eventhdlr):
+    """Progress lines (:class:`~cachetraj.progress.Progress`) from SCIP's events: after each
+    LP, node and new incumbent (rate-limited, so the events cost a clock read)."""
+
+    EVENTS = SCIP_EVENTTYPE.BESTSOLFOUND | SCIP_EVENTTYPE.NODESOLVED | SCIP_EVENTTYPE.LPSOLVED
+
+    def __init__(self, progress: Progress, constant: float):
+        self.progress = progress
+        self.constant = constant
+
+    def eventinit(self):
+        self.model.catchEvent(self.EVENTS, self)
+
+    def eventexit(self):
+        self.model.dropEvent(self.EVENTS, self)
+
+    def eventexec(self, event):
+        scip = self.model
+        incumbent = scip.getPrimalbound() + self.constant if scip.getNSols() else None
+        bound = scip.getDualbound()
+        bound = None if abs(bound) >= 1e19 else bound + self.constant
+        self.progress.update(incumbent, bound)
+        return {}
+
+
 def _split(variables: list, translation: Translation) -> tuple[np.ndarray, list[int], list]:
     """Values of the fixed variables (0 at the free ones), positions and SCIP variables of the
     free ones."""
@@ -359,6 +385,7 @@ def solve_model(
     separators: Sequence[RowSeparator] = (),
     start_values: Iterable[tuple[Any, float]] = (),
     verbose: bool = False,
+    progress: str = METHOD,
 ) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
 
@@ -397,6 +424,9 @@ def solve_model(
         ``start_tour`` (e.g. the caching model's cache for it).
     verbose
         Show SCIP's log.
+    progress
+        Name on the progress lines (incumbent, bound, gap, elapsed every few seconds on
+        the ``cachetraj.progress`` logger; :mod:`cachetraj.progress`).
 
     Returns
     -------
@@ -446,6 +476,8 @@ def solve_model(
         )
         plugins.append(plugin)
     _set_parameters(scip, translation, time_limit, seed, restart=restart)
+    events = _ProgressEvents(Progress(progress), translation.objective_constant)
+    scip.includeEventhdlr(events, "progress", "progress lines on the cachetraj logger")
     if start_tour is not None:
         _add_start(model, translation, start_tour, start_values)
     scip.optimize()

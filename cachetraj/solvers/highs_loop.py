@@ -16,6 +16,7 @@ fractional subtours are cut once, before the first round.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -35,6 +36,7 @@ from cachetraj.models.utd import (
     reachable,
     tour_from_values,
 )
+from cachetraj.progress import Progress
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome, Incumbent, proven
@@ -48,6 +50,8 @@ from cachetraj.solvers.rows import (
 from cachetraj.solvers.separation import integer_subtours
 
 METHOD = "exact/highs-loop"
+
+log = logging.getLogger(__name__)
 
 #: HiGHS settings of every round. A zero gap makes "optimal" mean proven; the tight
 #: feasibility tolerance keeps the budget row exact enough for :data:`BUDGET_TOL`.
@@ -217,6 +221,7 @@ def solve_model_by_cuts(
         raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
     instance = model.instance
     stats = {"rounds": 0, "cuts": 0, "nogoods": 0, "highs_s": 0.0}
+    progress = Progress(METHOD)
     if check_rows:
         rows = model_rows(model)
         determined = tour_determined(model, rows)
@@ -284,7 +289,7 @@ def solve_model_by_cuts(
     arcs = list(model.A)
     arc_vars = [model.x[a] for a in arcs]
     if root_cuts:
-        bound = min(bound, _root_cuts(solver, model, deadline, stats))
+        bound = min(bound, _root_cuts(solver, model, deadline, stats, progress, best))
 
     while True:
         if met():  # a tour met the bound: no round is needed to prove it
@@ -301,7 +306,7 @@ def solve_model_by_cuts(
             else:
                 _set_start(model, best.tour, start_values)
         tick = time.perf_counter()
-        results = solver.solve(model)
+        results = solver.solve(model)  # HiGHS holds the GIL: no progress within a round
         stats["highs_s"] += time.perf_counter() - tick
         stats["rounds"] += 1
         condition = results.termination_condition
@@ -335,11 +340,15 @@ def solve_model_by_cuts(
         if not subtours and not fits and not instance.fits(tour):
             new_rows.append(_nogood(model, tour))
             stats["nogoods"] += 1
+        progress.update(best.value if best.tour is not None else None, bound)
+        message = (
+            f"round {stats['rounds']}: bound {bound:g}, best tour {best.value:g}, "
+            f"{len(subtours)} subtours, {stats['cuts']} cuts"
+        )
         if verbose:
-            print(
-                f"round {stats['rounds']}: bound {bound:g}, best tour {best.value:g}, "
-                f"{len(subtours)} subtours, {stats['cuts']} cuts"
-            )
+            print(message)
+        else:
+            log.debug("%s", message)
         if not new_rows:
             return finish("optimal" if met() else "feasible")
         solver.add_constraints(new_rows)
@@ -418,7 +427,12 @@ def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
 
 
 def _root_cuts(
-    solver: Highs, model: pyo.ConcreteModel, deadline: float | None, stats: dict
+    solver: Highs,
+    model: pyo.ConcreteModel,
+    deadline: float | None,
+    stats: dict,
+    progress: Progress,
+    best: Incumbent,
 ) -> float:
     """Cut the LP relaxation's fractional subtours until none is violated (or time is up).
 
@@ -442,6 +456,7 @@ def _root_cuts(
         if results.termination_condition != TerminationCondition.optimal:
             break
         bound = min(bound, results.best_feasible_objective)
+        progress.update(best.value if best.tour is not None else None, bound)
         primals = solver.get_primals(vars_to_load=variables)
         visits[optional] = [primals[model.y[i]] for i in optional]
         found = fractional_subtours(

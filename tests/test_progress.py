@@ -1,0 +1,39 @@
+"""Progress lines: incumbent, bound, gap and elapsed time on the logger, never on stdout."""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pytest
+
+from cachetraj.cli import main
+from cachetraj.progress import Progress
+
+
+def test_progress_lines_are_rate_limited(caplog):
+    caplog.set_level(logging.INFO, logger="cachetraj.progress")
+    progress = Progress("exact/scip", interval=3600)
+    progress.update(10.0, 12.0)  # within the first interval: quiet
+    assert caplog.records == []
+    progress.update(10.0, 12.5, force=True)
+    (record,) = caplog.records
+    assert record.getMessage().startswith("exact/scip: ")
+    assert "incumbent 10, bound 12.5, gap 20.00 %" in record.getMessage()
+    assert progress.line(None, None, 1.0).endswith("incumbent -, bound -, gap -")
+
+
+@pytest.mark.parametrize("engine", ["scip", "highs-loop"])
+def test_exact_progress_goes_to_stderr_and_json_stays_valid(engine, capsys, monkeypatch):
+    original = Progress.__init__
+
+    def eager(self, what, *, interval=0.0):
+        original(self, what, interval=0.0)
+
+    monkeypatch.setattr(Progress, "__init__", eager)
+    status = main(["solve", "scenarios/demo.toml", "--engine", engine, "--budget", "4", "--json"])
+    out, err = capsys.readouterr()
+    assert status == 0
+    json.loads(out)  # stdout is the JSON object only
+    assert f"cachetraj: exact/{engine}: " in err
+    assert "incumbent" in err and "bound" in err and "gap" in err
