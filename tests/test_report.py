@@ -39,3 +39,26 @@ def test_summary_and_tour_csv(tiny_closed, tmp_path):
     assert math.isclose(float(rows[-1]["time"]), result.length)
     with pytest.raises(report.InputError, match="exists"):
         report.write_tour_csv(path, tiny_closed, result)
+
+
+def test_results_frame_and_parquet(tmp_path):
+    import pytest
+
+    from cachetraj import Result, paper_instance, results_frame, solve
+
+    instance = paper_instance(8, 2.0, seed=0)
+    results = [solve(instance, "greedy"), solve(instance, "brute-force")]
+    frame = results_frame(results)
+    assert list(frame["method"]) == ["greedy", "brute-force"]
+    assert frame.loc[1, "status"] == "optimal"
+    assert frame.loc[0, "tour"] == list(results[0].tour)
+    assert isinstance(frame.loc[0, "stats"], dict)
+    assert Result.from_row(frame.iloc[1]).score == pytest.approx(results[1].score)
+    pytest.importorskip("pyarrow")
+    path = tmp_path / "results.parquet"
+    frame.drop(columns="stats").to_parquet(path)
+    import pandas as pd
+
+    back = pd.read_parquet(path)
+    assert list(back["score"]) == pytest.approx(list(frame["score"]))
+    assert list(back.loc[0, "tour"]) == list(frame.loc[0, "tour"])
