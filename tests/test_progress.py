@@ -11,15 +11,31 @@ from cachetraj.cli import main
 from cachetraj.progress import Progress
 
 
-def test_progress_lines_are_rate_limited(caplog):
-    caplog.set_level(logging.INFO, logger="cachetraj.progress")
-    progress = Progress("exact/scip", interval=3600)
-    progress.update(10.0, 12.0)  # within the first interval: quiet
-    assert caplog.records == []
-    progress.update(10.0, 12.5, force=True)
-    (record,) = caplog.records
-    assert record.getMessage().startswith("exact/scip: ")
-    assert "incumbent 10, bound 12.5, gap 20.00 %" in record.getMessage()
+class Collect(logging.Handler):
+    def __init__(self):
+        super().__init__(logging.INFO)
+        self.messages: list[str] = []
+
+    def emit(self, record):
+        self.messages.append(record.getMessage())
+
+
+def test_progress_lines_are_rate_limited():
+    logger = logging.getLogger("cachetraj.progress")
+    collect, level = Collect(), logger.level
+    logger.addHandler(collect)
+    logger.setLevel(logging.INFO)
+    try:
+        progress = Progress("exact/scip", interval=3600)
+        progress.update(10.0, 12.0)  # within the first interval: quiet
+        assert collect.messages == []
+        progress.update(10.0, 12.5, force=True)
+    finally:
+        logger.removeHandler(collect)
+        logger.setLevel(level)
+    (message,) = collect.messages
+    assert message.startswith("exact/scip: ")
+    assert "incumbent 10, bound 12.5, gap 20.00 %" in message
     assert progress.line(None, None, 1.0).endswith("incumbent -, bound -, gap -")
 
 
