@@ -37,6 +37,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "mission",
             "report",
             "plot",
+            "progress",
         ),
     ),
     ("models", ("models",)),
@@ -46,7 +47,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("caching", ("caching",)),
     ("io", ("io",)),
     ("experiments", ("experiments",)),
-    ("cli", ("cli", "cli_experiments")),
+    ("cli", ("cli", "cli_experiments", "__main__")),
 ]
 
 

@@ -16,6 +16,7 @@ fractional subtours are cut once, before the first round.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -35,12 +36,22 @@ from cachetraj.models.utd import (
     reachable,
     tour_from_values,
 )
+from cachetraj.progress import Progress
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome, Incumbent, proven
+from cachetraj.solvers.rows import (
+    model_rows,
+    objective_value,
+    set_tour,
+    tour_determined,
+    violated_rows,
+)
 from cachetraj.solvers.separation import integer_subtours
 
 METHOD = "exact/highs-loop"
+
+log = logging.getLogger(__name__)
 
 #: HiGHS settings of every round. A zero gap makes "optimal" mean proven; the tight
 #: feasibility tolerance keeps the budget row exact enough for :data:`BUDGET_TOL`.
@@ -148,6 +159,7 @@ def solve_model_by_cuts(
     cuts_per_subtour: Literal["one", "all"] = "one",
     warm_start: bool = True,
     root_cuts: bool = True,
+    check_rows: bool = False,
     verbose: bool = False,
 ) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by the lazy subtour-cut loop on HiGHS.
@@ -177,6 +189,15 @@ def solve_model_by_cuts(
     mip_gap, cuts_per_subtour, warm_start, root_cuts
         As for :func:`solve_highs_loop`; ``"one"`` cuts at the node of highest instance
         score.
+    check_rows
+        Accept an incumbent only if it satisfies every active row of the model
+        (:func:`~cachetraj.solvers.rows.violated_rows`), valued by the model's objective:
+        for a model whose rows and objective use only ``x`` and ``y``, every round's tour
+        (and ``start_tour``) set into them; otherwise only a round's whole solution when it
+        is one tour. The best solution's values are loaded into the model at the end.
+        ``objective_of`` and ``start_values`` are not used. (``False``: the tours are
+        checked against the budget only, valued by ``objective_of``: right for the UTD and
+        the caching model as built, not for rows an analyst added.)
     verbose
         Print HiGHS's log and a line per round.
 
@@ -199,10 +220,43 @@ def solve_model_by_cuts(
     if cuts_per_subtour not in ("one", "all"):
         raise ValueError(f"cuts_per_subtour must be 'one' or 'all', got {cuts_per_subtour!r}")
     instance = model.instance
-    best = Incumbent(instance, objective_of, start_tour)
     stats = {"rounds": 0, "cuts": 0, "nogoods": 0, "highs_s": 0.0}
+    progress = Progress(METHOD)
+    if check_rows:
+        rows = model_rows(model)
+        determined = tour_determined(model, rows)
+        best = Incumbent(instance)
+        best_values: list[tuple[Any, Any]] = []
+        objective_of, start_values = None, None
+
+        def accept_tour(tour: Sequence[int]) -> bool:
+            """Set ``tour`` into ``x`` and ``y``; keep it if it satisfies every row."""
+            if not determined or not instance.fits(tour):
+                return False
+            set_tour(model, tour)
+            if violated_rows(rows):
+                return False
+            if best.accept(tour, objective_value(model)):
+                best_values[:] = _values(model)
+            return True
+
+        def accept_solution(tour: Sequence[int]) -> bool:
+            """Keep the loaded solution (one tour) if it satisfies every row."""
+            if not instance.fits(tour) or violated_rows(rows):
+                return False
+            if best.accept(tour, objective_value(model)):
+                best_values[:] = _values(model)
+            return True
+
+        if start_tour is not None:
+            accept_tour(start_tour)
+    else:
+        best = Incumbent(instance, objective_of, start_tour)
 
     def finish(status: str) -> EngineOutcome:
+        if check_rows:
+            for var, value in best_values:
+                var.set_value(value, skip_validation=True)
         if status == "optimal":
             final = best.value
         elif best.tour is None:
@@ -220,9 +274,11 @@ def solve_model_by_cuts(
     def met() -> bool:
         return best.tour is not None and proven(bound, best.value)
 
-    if len(model.A) == 0:  # nothing in reach: the empty closed tour is the only tour
+    if len(model.A) == 0 and not (check_rows and not determined):
+        # nothing in reach: the empty closed tour is the only tour
         if model.start == model.end:
-            best.offer([model.start, model.end])
+            empty = [model.start, model.end]
+            accept_tour(empty) if check_rows else best.offer(empty)
         return finish("optimal" if best.tour is not None else "infeasible")
     if met():  # the start tour visits every location in reach
         return finish("optimal")
@@ -233,7 +289,7 @@ def solve_model_by_cuts(
     arcs = list(model.A)
     arc_vars = [model.x[a] for a in arcs]
     if root_cuts:
-        bound = min(bound, _root_cuts(solver, model, deadline, stats))
+        bound = min(bound, _root_cuts(solver, model, deadline, stats, progress, best))
 
     while True:
         if met():  # a tour met the bound: no round is needed to prove it
@@ -244,9 +300,13 @@ def solve_model_by_cuts(
                 return finish("time_limit")
             solver.config.time_limit = remaining
         if warm_start and best.tour is not None:
-            _set_start(model, best.tour, start_values)
+            if check_rows:  # the best solution, every variable of it
+                for var, value in best_values:
+                    var.set_value(value, skip_validation=True)
+            else:
+                _set_start(model, best.tour, start_values)
         tick = time.perf_counter()
-        results = solver.solve(model)
+        results = solver.solve(model)  # HiGHS holds the GIL: no progress within a round
         stats["highs_s"] += time.perf_counter() - tick
         stats["rounds"] += 1
         condition = results.termination_condition
@@ -262,8 +322,14 @@ def solve_model_by_cuts(
         primals = solver.get_primals(vars_to_load=arc_vars)
         values = {a: primals[v] for a, v in zip(arcs, arc_vars, strict=True)}
         tour = tour_from_values(model, values)
-        fits = best.offer(tour)
         subtours = integer_subtours(values, model.start, model.end)
+        if not check_rows:
+            fits = best.offer(tour)
+        elif subtours:
+            fits = accept_tour(tour)
+        else:
+            _load_rounded(solver, model)
+            fits = accept_solution(tour) or accept_tour(tour)
         if condition == TerminationCondition.maxTimeLimit:
             return finish("time_limit")
         new_rows = []
@@ -271,17 +337,38 @@ def solve_model_by_cuts(
             targets = subset if cuts_per_subtour == "all" else [_best_node(instance, subset)]
             new_rows.extend(add_subtour_cut(model, subset, k) for k in sorted(targets))
         stats["cuts"] += len(new_rows)
-        if not subtours and not fits:
+        if not subtours and not fits and not instance.fits(tour):
             new_rows.append(_nogood(model, tour))
             stats["nogoods"] += 1
+        progress.update(best.value if best.tour is not None else None, bound)
+        message = (
+            f"round {stats['rounds']}: bound {bound:g}, best tour {best.value:g}, "
+            f"{len(subtours)} subtours, {stats['cuts']} cuts"
+        )
         if verbose:
-            print(
-                f"round {stats['rounds']}: bound {bound:g}, best tour {best.value:g}, "
-                f"{len(subtours)} subtours, {stats['cuts']} cuts"
-            )
+            print(message)
+        else:
+            log.debug("%s", message)
         if not new_rows:
             return finish("optimal" if met() else "feasible")
         solver.add_constraints(new_rows)
+
+
+def _values(model: pyo.ConcreteModel) -> list[tuple[Any, Any]]:
+    """Every unfixed variable of ``model`` with its value."""
+    return [
+        (var, var.value)
+        for var in model.component_data_objects(pyo.Var, descend_into=True)
+        if not var.fixed
+    ]
+
+
+def _load_rounded(solver: Highs, model: pyo.ConcreteModel) -> None:
+    """Load HiGHS's solution into the model, integer variables rounded."""
+    for var, value in solver.get_primals().items():
+        if value is not None and (var.is_binary() or var.is_integer()):
+            value = round(value)
+        var.set_value(value, skip_validation=True)
 
 
 def _persistent_highs(
@@ -340,7 +427,12 @@ def _nogood(model: pyo.ConcreteModel, tour: Sequence[int]):
 
 
 def _root_cuts(
-    solver: Highs, model: pyo.ConcreteModel, deadline: float | None, stats: dict
+    solver: Highs,
+    model: pyo.ConcreteModel,
+    deadline: float | None,
+    stats: dict,
+    progress: Progress,
+    best: Incumbent,
 ) -> float:
     """Cut the LP relaxation's fractional subtours until none is violated (or time is up).
 
@@ -364,6 +456,7 @@ def _root_cuts(
         if results.termination_condition != TerminationCondition.optimal:
             break
         bound = min(bound, results.best_feasible_objective)
+        progress.update(best.value if best.tour is not None else None, bound)
         primals = solver.get_primals(vars_to_load=variables)
         visits[optional] = [primals[model.y[i]] for i in optional]
         found = fractional_subtours(
