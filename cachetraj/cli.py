@@ -219,9 +219,10 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     starts (by the same registries as the Python API and the sweeps)."""
     options = {} if args.engine is None else {"engine": args.engine}
     if catalogue is not None:
-        from cachetraj.caching.solve import CACHING_METHODS, ENGINES, solve_caching
+        from cachetraj.caching.methods import CACHING_METHODS, ENGINES
 
         _check_method(args, CACHING_METHODS, ENGINES, options)
+        from cachetraj.caching.solve import solve_caching
 
         def solver(instance):
             return solve_caching(

@@ -35,16 +35,15 @@ from cachetraj.caching.heuristics import (
     alternating,
     cache_for_tour,
     caching_result,
-    greedy_baseline,
-    most_popular,
 )
+from cachetraj.caching.methods import CACHING_METHODS, ENGINES
 from cachetraj.caching.model import build_caching_model, check_alignment, start_values
 from cachetraj.caching.search import joint
 from cachetraj.caching.separation import RewardSeparator
 from cachetraj.heuristics.greedy import shortest_start
+from cachetraj.heuristics.ils import warm_up
 from cachetraj.instance import Instance
 from cachetraj.models.utd import reachable
-from cachetraj.registry import Registry
 from cachetraj.result import Result
 from cachetraj.solvers.outcome import Incumbent, proven
 
@@ -143,6 +142,8 @@ def solve_exact(
         ``optimal``, ``time_limit`` (best pair, least bound, gap), ``feasible`` (a solver
         tour overran the budget in exact arithmetic: no proof) or ``infeasible``.
     """
+    # the start heuristic's compiled search is loaded before the clock, as in every method
+    load_s = warm_up() if warm_start else 0.0
     began = time.perf_counter()
     ENGINES.check(engine)
     method = f"exact/{engine}"
@@ -168,7 +169,11 @@ def solve_exact(
             )
         incumbent.offer([instance.index(location) for location in start.tour])
     model = build_caching_model(instance, catalogue, rewards=rewards, dominance=dominance)
-    stats = {"build_s": time.perf_counter() - began, "start_reward": incumbent.value}
+    stats = {
+        "build_s": time.perf_counter() - began,
+        "start_reward": incumbent.value,
+        "load_s": load_s,
+    }
     status, bound, engine_stats = _solve_model(
         engine,
         model,
@@ -223,7 +228,7 @@ def _solve_model(
     return ("optimal" if fits and proven(bound, incumbent.value) else "feasible"), bound, stats
 
 
-def _scip(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
+def scip_adapter(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.branch_and_cut import solve_model
 
     options: dict[str, Any] = {"start_tour": incumbent.tour if warm_start else None}
@@ -235,7 +240,7 @@ def _scip(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     return solve_model, options
 
 
-def _highs_loop(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
+def highs_loop_adapter(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.highs_loop import solve_model_by_cuts
 
     catalogue = model.catalogue
@@ -268,21 +273,3 @@ def _incumbent(instance: Instance, catalogue: Catalogue, tour: Sequence[int]) ->
         return catalogue.reward(tour, cache_for_tour(catalogue, tour))
 
     return Incumbent(instance, reward, tour)
-
-
-#: exact engines: name -> function(model, incumbent, warm_start) giving the engine's
-#: model-level solve and its options for the joint model. Each imports its solver on first
-#: use (SCIP, scipy and appsi take seconds to load).
-ENGINES = Registry("exact engine", {"scip": _scip, "highs-loop": _highs_loop})
-
-#: caching method name -> function(instance, catalogue, *, time_limit, seed, <options>)
-CACHING_METHODS = Registry(
-    "caching method",
-    {
-        "exact": solve_exact,
-        "alternating": alternating,
-        "joint": joint,
-        "most-popular": most_popular,
-        "greedy": greedy_baseline,
-    },
-)

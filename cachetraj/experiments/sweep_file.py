@@ -285,7 +285,7 @@ def _validate_against_base(grid: dict[str, list[Any]], base: dict[str, Any], sou
 def _registries(caching: bool):
     """The method and exact-engine registries of a caching or a UTD sweep."""
     if caching:
-        from cachetraj.caching.solve import CACHING_METHODS, ENGINES
+        from cachetraj.caching.methods import CACHING_METHODS, ENGINES
 
         return CACHING_METHODS, ENGINES
     from cachetraj.methods import METHODS
