@@ -128,7 +128,20 @@ def plot_tour(
                 textcoords="offset points",
                 fontsize=7,
                 color="0.25",
-                clip_on=True,  # keeps labels near the border out of the layout's bounds
+                annotation_clip=False,  # the layout makes room for labels at the border
+            )
+    rewards = _location_rewards(result, catalogue)
+    if rewards is not None:
+        ax.plot([], [], " ", label="blue figure: reward earned")
+        for k in np.flatnonzero(on_tour & (rewards > 0)):
+            ax.annotate(
+                f"{rewards[k]:.3g}",
+                coords[k],
+                xytext=(4, -9),
+                textcoords="offset points",
+                fontsize=7,
+                color="tab:blue",
+                annotation_clip=False,
             )
     start, end = coords[instance.start], coords[instance.end]
     ax.scatter(*start, marker="s", s=90, color="tab:red", zorder=5, label="start")
@@ -154,7 +167,7 @@ def plot_tour(
             family="monospace",
             bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85},
         )
-    ax.margins(0.08)
+    ax.margins(0.1)
     if degrees:
         # a degree of longitude is cos(latitude) of a degree of latitude: keep shapes true
         middle = np.radians(0.5 * (coords[:, 1].min() + coords[:, 1].max()))
@@ -163,8 +176,50 @@ def plot_tour(
         ax.set_ylabel("latitude (degrees, WGS84)")
     else:
         ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(loc="lower right", fontsize=8, markerscale=0.6)
+        x_label, y_label = _planar_labels(instance)
+        ax.set_xlabel(x_label)
+        ax.set_ylabel(y_label)
+    _size_key(ax, top, 15.0, 185.0, "demand" if catalogue is not None else "score")
+    # beside the map (under the cache box, if any): a key on the map would hide locations
+    cached = result.cache is not None
+    ax.legend(
+        loc="lower left" if cached else "upper left",
+        bbox_to_anchor=(1.02, 0.0 if cached else 1.0),
+        fontsize=8,
+        borderaxespad=0.0,
+    )
     return ax
+
+
+def _planar_labels(instance: Instance) -> tuple[str, str]:
+    """Axis labels of a planar map: km for scenarios, the file's units, or an embedding."""
+    if instance.coords is None:
+        return ("embedding of the travel times", "embedding of the travel times")
+    kind = instance.metric.flight.kind
+    unit = "km" if kind in ("euclidean", "mission") and "km" in instance.metric.describe() else ""
+    if kind not in ("euclidean", "mission"):
+        unit = "TSPLIB coordinates"
+    return (f"x ({unit})", f"y ({unit})") if unit else ("x", "y")
+
+
+def _size_key(ax: Axes, top: float, base: float, span: float, what: str) -> None:
+    """Legend entries for the marker sizes: a quarter, a half and all of the largest value."""
+    for share in (0.25, 0.5, 1.0):
+        ax.scatter(
+            [],
+            [],
+            s=base + span * share,
+            facecolors="none",
+            edgecolors="0.3",
+            label=f"{what} {share * top:.3g}",
+        )
+
+
+def _location_rewards(result: Result, catalogue: Any) -> np.ndarray | None:
+    """Reward of each location with the result's cache (``None`` without a catalogue)."""
+    if catalogue is None or result.cache is None:
+        return None
+    return np.asarray(catalogue.location_rewards([catalogue.file_index(f) for f in result.cache]))
 
 
 def in_degrees(instance: Instance) -> bool:

@@ -90,3 +90,19 @@ def test_paper_figure_has_four_panels(tmp_path):
     assert _is_png(tmp_path / "fig2.png")
     with pytest.raises(KeyError, match="visited"):
         plot_paper_figure(pd.DataFrame(rows).drop(columns="visited"))
+
+
+def test_tour_map_has_units_a_size_key_and_rewards():
+    from cachetraj import load_scenario, solve_caching
+
+    scenario = load_scenario("scenarios/codesign.toml")
+    instance, catalogue = scenario.instance, scenario.catalogue
+    result = solve_caching(instance, catalogue, method="most-popular", tour_method="greedy")
+    ax = plot_tour(instance, result, catalogue=catalogue)
+    assert ax.get_xlabel() == "x (km)" and ax.get_ylabel() == "y (km)"
+    legend = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert sum(entry.startswith("demand ") for entry in legend) == 3
+    rewards = catalogue.location_rewards([catalogue.file_index(f) for f in result.cache])
+    shown = {text.get_text() for text in ax.texts}
+    visited = {instance.index(location) for location in result.tour}
+    assert {f"{rewards[k]:.3g}" for k in visited if rewards[k] > 0} <= shown
