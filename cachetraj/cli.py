@@ -16,12 +16,14 @@ import csv
 import importlib
 import json
 import math
+import os
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cachetraj import report
+from cachetraj import interrupt, report
 from cachetraj.errors import InputError
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
@@ -33,18 +35,42 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: Exit status after an interrupt (Ctrl-C or SIGTERM), as shells report SIGINT.
+INTERRUPTED = 130
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 success, 2 bad input)."""
+    """Run the command line; returns the exit status (0 success, 2 bad input, 130
+    interrupted)."""
     args = build_parser().parse_args(argv)
     try:
-        return args.run(args)
+        with _terminate_as_interrupt():
+            return args.run(args)
     except InputError as error:
         return _fail(str(error))
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
         return _fail(f"{where}{error.strerror or error}")
     except KeyboardInterrupt:
-        return _fail("interrupted", status=130)
+        return _fail("interrupted", status=INTERRUPTED)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) while the block runs."""
+
+    def raise_interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, raise_interrupt)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -121,10 +147,12 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
-    # Only JSON goes to stdout in --json mode: anything a solver prints is sent to stderr.
-    redirect = contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext()
-    with redirect:
+    # Only the report goes to stdout: anything a solver prints (Python or C) goes to stderr.
+    # Ctrl-C or SIGTERM during the solve is its time limit reached now (exit 130).
+    with solver_output_to_stderr(), interrupt.stopping_on_signals() as stop:
         result = solver(instance)
+    if stop.requested:
+        result = result.interrupted()
 
     if args.json:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
@@ -135,7 +163,28 @@ def run_solve(args: argparse.Namespace) -> int:
         report.write_tour_csv(args.csv, instance, result, force=args.force)
     if args.plot is not None:
         _write_plot(args.plot, instance, result, catalogue)
-    return 0
+    return INTERRUPTED if stop.requested else 0
+
+
+@contextlib.contextmanager
+def solver_output_to_stderr():
+    """Send what is printed within the block to stderr: Python's ``print`` and, by file
+    descriptor, C libraries' output (SCIP, HiGHS), so stdout holds only the report."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except OSError:
+        saved = None
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        if saved is not None:
+            os.dup2(saved, 1)
+            os.close(saved)
 
 
 def _load(path: Path) -> tuple[Any, Any, str]:

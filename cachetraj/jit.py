@@ -10,11 +10,12 @@ same seed gives the same stream on every machine and in every process.
 from __future__ import annotations
 
 import hashlib
-import time
 from pathlib import Path
 
 import numba
 import numpy as np
+
+from cachetraj.interrupt import clock
 
 
 def _drop_stale_machine_code(package: Path) -> None:
@@ -43,9 +44,10 @@ jit = numba.njit(cache=True)
 
 @jit
 def now() -> float:
-    """``time.perf_counter()`` from compiled code (deadlines use the same clock)."""
+    """:func:`cachetraj.interrupt.clock` from compiled code: ``time.perf_counter()``, or
+    ``inf`` once a stop is requested (every deadline is then past)."""
     with numba.objmode(moment="float64"):
-        moment = time.perf_counter()
+        moment = clock()
     return moment
 
 

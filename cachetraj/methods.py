@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from cachetraj.instance import Instance
+from cachetraj.interrupt import stopping_on_signals
 from cachetraj.registry import Registry
 from cachetraj.result import Result
 
@@ -56,8 +57,14 @@ def solve(
     ------
     InputError
         For an unknown method or an option the method does not take (with a spelling hint).
+
+    Ctrl-C or SIGTERM during the solve (in the main thread) ends it as its time limit would,
+    now: the result is the best tour so far, with status ``interrupted``
+    (:mod:`cachetraj.interrupt`).
     """
-    return METHODS.call(method, instance, time_limit=time_limit, seed=seed, **options)
+    with stopping_on_signals() as stop:
+        result = METHODS.call(method, instance, time_limit=time_limit, seed=seed, **options)
+    return result.interrupted() if stop.requested else result
 
 
 def method_function(method: str):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -10,8 +11,8 @@ import numpy as np
 
 from cachetraj.instance import Instance
 
-Status = Literal["optimal", "feasible", "time_limit", "infeasible"]
-STATUSES: tuple[str, ...] = ("optimal", "feasible", "time_limit", "infeasible")
+Status = Literal["optimal", "feasible", "time_limit", "interrupted", "infeasible"]
+STATUSES: tuple[str, ...] = ("optimal", "feasible", "time_limit", "interrupted", "infeasible")
 
 #: Columns of :meth:`Result.to_row`: a sweep's results file holds them after the run's key
 #: and parameters (``method`` among those).
@@ -38,7 +39,8 @@ class Result:
         Name of the method that produced it (``"greedy"``, ``"exact"``, ...).
     status
         ``optimal`` (proven), ``feasible`` (a tour, no proof sought), ``time_limit`` (stopped
-        by the time limit: best tour so far, with ``bound``) or ``infeasible`` (no tour fits).
+        by the time limit: best tour so far, with ``bound``), ``interrupted`` (stopped by
+        Ctrl-C or SIGTERM, as by a time limit reached then) or ``infeasible`` (no tour fits).
     tour
         Location ids from start to end (a closed tour repeats the start); empty if infeasible.
     score
@@ -85,6 +87,13 @@ class Result:
     def visited(self) -> int:
         """Number of distinct locations on the tour, start and end included."""
         return len(set(self.tour))
+
+    def interrupted(self) -> Result:
+        """This result stopped by an interrupt: status ``interrupted`` unless it is proven
+        (``optimal``) or ``infeasible`` (an interrupt changes neither)."""
+        if self.status in ("optimal", "infeasible", "interrupted"):
+            return self
+        return dataclasses.replace(self, status="interrupted")
 
     @classmethod
     def from_indices(

@@ -28,6 +28,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "instance",
             "result",
             "paths",
+            "interrupt",
             "jit",
             "check",
             "generate",

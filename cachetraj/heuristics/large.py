@@ -24,6 +24,7 @@ from cachetraj.heuristics.neighbours import Neighbours, nearest_neighbours
 from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import EPS, TourData
 from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.interrupt import clock
 from cachetraj.result import Result
 
 #: Neighbours per location.
@@ -65,7 +66,7 @@ def large_heuristic(
     tour.fill(tour.unvisited(np.unique(first)), via=start)
     rounds = 0
     while max_iterations is None or rounds < max_iterations:
-        if time.perf_counter() >= deadline:
+        if clock() >= deadline:
             break
         rounds += 1
         tour.load(shorten(instance, neighbours, tour.sequence(), deadline))
@@ -74,7 +75,7 @@ def large_heuristic(
     t = tour.sequence()
     polished = 0
     pool = _pool(tour, POOL_LIMIT)
-    if time.perf_counter() < deadline:
+    if clock() < deadline:
         if len(pool):
             t, polished = _polish(instance, pool, t, deadline, seed, max_iterations)
         else:
@@ -152,7 +153,7 @@ def _polish_stretches(
     rng = np.random.default_rng(seed)
     t = tour.sequence()
     first, passes, iterations = 0, 0, 0
-    while time.perf_counter() < deadline:
+    while clock() < deadline:
         if first >= len(t) - 2:  # round the tour: next pass, shifted by half a window
             passes += 1
             if max_iterations is not None:
@@ -346,7 +347,7 @@ def shorten(
     metric = instance.metric
     near, near_time = neighbours.near, neighbours.time
     t = t.copy()
-    while time.perf_counter() < deadline:
+    while clock() < deadline:
         m = len(t) - 1  # hops
         if m < 3:
             return t

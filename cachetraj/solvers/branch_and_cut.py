@@ -30,6 +30,7 @@ import numpy as np
 import pyomo.environ as pyo
 from pyscipopt import SCIP_RESULT, Conshdlr, Sepa
 
+from cachetraj import interrupt
 from cachetraj.heuristics.construct import heuristic_start, optional_reachable, visit_all_tour
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import build_utd_model, check_utd_model, tour_from_values
@@ -447,7 +448,12 @@ def solve_model(
     _set_parameters(scip, translation, time_limit, seed, restart=restart)
     if start_tour is not None:
         _add_start(model, translation, start_tour, start_values)
-    scip.optimize()
+    # Ctrl-C is ours (cachetraj.interrupt): SCIP's own handler would print to stdout
+    scip.setBoolParam("misc/catchctrlc", False)
+    if interrupt.requested():
+        scip.setRealParam("limits/time", 0.0)
+    with interrupt.on_request(scip.interruptSolve):
+        scip.optimize()
     stats.update(handler.stats)
     for plugin in plugins:
         stats["model_cuts"] = stats.get("model_cuts", 0) + plugin.stats["rows"]
@@ -607,18 +613,23 @@ def solve_scip(
         if start_tour is not None:
             stats["incumbent_score"] = instance.tour_score(start_tour)
     remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
-    outcome = solve_model(
-        model,
-        time_limit=remaining,
-        seed=seed,
-        start_tour=start_tour,
-        fractional=fractional,
-        strengthen=strengthen,
-        tolerance=tolerance,
-        flow_depth=flow_depth,
-        restart=restart,
-        visits_first=visits_first,
-        verbose=verbose,
+    # stopped already (cachetraj.interrupt): the start tour, no SCIP to set up
+    outcome = (
+        EngineOutcome("time_limit")
+        if interrupt.requested()
+        else solve_model(
+            model,
+            time_limit=remaining,
+            seed=seed,
+            start_tour=start_tour,
+            fractional=fractional,
+            strengthen=strengthen,
+            tolerance=tolerance,
+            flow_depth=flow_depth,
+            restart=restart,
+            visits_first=visits_first,
+            verbose=verbose,
+        )
     )
     stats.update(outcome.stats)
     if outcome.status == "infeasible":

@@ -26,6 +26,7 @@ import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 from pyomo.contrib.appsi.solvers import Highs
 
+from cachetraj import interrupt
 from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.instance import Instance
 from cachetraj.models.utd import (
@@ -238,6 +239,8 @@ def solve_model_by_cuts(
     while True:
         if met():  # a tour met the bound: no round is needed to prove it
             return finish("optimal")
+        if interrupt.requested():
+            return finish("time_limit")
         if deadline is not None:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
@@ -252,6 +255,8 @@ def solve_model_by_cuts(
         condition = results.termination_condition
         if condition == TerminationCondition.infeasible:
             return finish("infeasible")
+        if condition == TerminationCondition.interrupted:  # cachetraj.interrupt: time is up
+            condition = TerminationCondition.maxTimeLimit
         if condition not in (TerminationCondition.optimal, TerminationCondition.maxTimeLimit):
             raise RuntimeError(f"HiGHS stopped with {condition} in round {stats['rounds']}")
         if results.best_objective_bound is not None:
@@ -308,7 +313,16 @@ def _persistent_highs(
     ):
         setattr(solver.update_config, flag, False)
     solver.set_instance(model)
+    # a stop request (Ctrl-C, cachetraj.interrupt) ends HiGHS's solve as a time limit would
+    highs = solver._solver_model
+    for event in (highs.cbSimplexInterrupt, highs.cbIpmInterrupt, highs.cbMipInterrupt):
+        event.subscribe(_stop_if_requested)
     return solver
+
+
+def _stop_if_requested(event) -> None:
+    if interrupt.requested():
+        event.interrupt()
 
 
 def _set_start(
@@ -357,7 +371,7 @@ def _root_cuts(
     variables = [model.x[a] for a in arcs] + [model.y[i] for i in optional]
     stats["root_rounds"] = stats["root_cuts"] = 0
     tick = time.perf_counter()
-    while deadline is None or time.perf_counter() < deadline:
+    while (deadline is None or time.perf_counter() < deadline) and not interrupt.requested():
         if deadline is not None:
             solver.config.time_limit = deadline - time.perf_counter()
         results = solver.solve(model)

@@ -1,0 +1,151 @@
+"""Interrupts: Ctrl-C (SIGINT) or SIGTERM during a solve is its time limit reached now.
+
+In-process: a real signal sent to this process during a solve. Subprocess: the real CLI,
+signalled a moment after it starts; it must exit 130 with the best tour so far (valid JSON
+with ``--json``, status ``interrupted``) or, signalled before the solve, one line.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+from processes import signal_and_wait, start_cli
+
+from cachetraj import check, interrupt, load_scenario, paper_instance, solve
+from cachetraj.result import Result
+
+BIG = """name = "big"
+[uav]
+speed_kmh = 70.0
+budget_min = 8.0
+start = "depot"
+[locations]
+generate = {{ model = "paper", n = {n}, seed = 1 }}
+"""
+
+
+@pytest.fixture
+def big(tmp_path):
+    path = tmp_path / "big.toml"
+    path.write_text(BIG.format(n=250))
+    return path
+
+
+def _kill_soon(delay: float, number: int = signal.SIGINT) -> threading.Timer:
+    timer = threading.Timer(delay, os.kill, (os.getpid(), number))
+    timer.start()
+    return timer
+
+
+def test_clock_reads_inf_once_a_stop_is_requested():
+    with interrupt.stopping_on_signals() as stop:
+        assert interrupt.clock() < np.inf
+        interrupt.request()
+        assert interrupt.clock() == np.inf and interrupt.requested()
+    assert stop.requested and not interrupt.requested()
+
+
+def test_handlers_are_restored():
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    with interrupt.stopping_on_signals():
+        assert signal.getsignal(signal.SIGINT) is not before[0]
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+def test_interrupted_status():
+    result = Result("heuristic", "feasible", (0, 1, 0), 3.0, 1.0, bound=4.0)
+    assert result.interrupted().status == "interrupted"
+    assert result.interrupted().gap == pytest.approx(0.25)
+    proven = Result("exact", "optimal", (0, 0), 0.0, 0.0, bound=0.0)
+    assert proven.interrupted() is proven
+
+
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("method", ["heuristic", "exact", "highs-loop"])
+def test_a_signal_stops_a_solve_in_process(method, number):
+    # the compiled search reads the clock in object mode: a KeyboardInterrupt raised there
+    # was a SystemError; SCIP caught SIGINT itself and printed to stdout
+    instance = paper_instance(150, budget_min=8.0, seed=2)
+    solve(instance, "heuristic", max_iterations=5)  # compiled code loaded before the clock
+    timer = _kill_soon(1.0, number)
+    began = time.perf_counter()
+    try:
+        result = solve(instance, method, time_limit=60)
+    finally:
+        timer.join()
+    assert time.perf_counter() - began < 10
+    assert result.status == "interrupted"
+    check(instance, list(result.tour))
+    if method != "heuristic":
+        assert result.bound is not None and result.gap is not None
+
+
+def _signal_cli(args, delay, number, timeout=20.0):
+    process = start_cli(args)
+    return signal_and_wait(process, delay, number, timeout)
+
+
+def _assert_interrupted(status, out, err, *, json_mode=True, scenario=None):
+    assert status == 130, (status, out, err)
+    assert "Traceback" not in err and "Error" not in out
+    if not out:  # stopped before the solve began
+        assert err.strip().splitlines() == ["cachetraj: error: interrupted"], err
+        return None
+    if not json_mode:
+        assert "status    interrupted" in out or "status    optimal" in out, out
+        return None
+    record = json.loads(out)  # nothing but the JSON object on stdout
+    assert record["status"] in ("interrupted", "optimal")
+    if scenario is not None:
+        instance = load_scenario(scenario).instance
+        check(instance, record["tour"])
+    return record
+
+
+@pytest.mark.parametrize(
+    "method, number",
+    [
+        ("heuristic", signal.SIGINT),
+        ("exact", signal.SIGINT),
+        ("highs-loop", signal.SIGTERM),
+    ],
+)
+def test_the_cli_returns_the_best_tour_on_a_signal(big, method, number):
+    args = ["solve", big, "--method", method, "--time-limit", "60", "--json"]
+    status, out, err, waited = _signal_cli(args, 2.5, number)
+    record = _assert_interrupted(status, out, err, scenario=big)
+    assert waited < 5
+    assert record is not None and record["status"] == "interrupted"
+    if method != "heuristic":
+        assert record["bound"] is not None and record["gap"] is not None
+
+
+@pytest.mark.slow
+def test_signals_at_random_moments(big):
+    """60 solves signalled at random moments: each exits 130 within 5 s, no traceback."""
+    draw = random.Random(13)
+    outcomes = {"interrupted": 0, "before": 0, "optimal": 0}
+    for trial in range(60):
+        method = draw.choice(["heuristic", "exact", "highs-loop", "greedy-2opt"])
+        number = draw.choice([signal.SIGINT, signal.SIGTERM])
+        json_mode = draw.random() < 0.7
+        args = ["solve", big, "--method", method, "--time-limit", "60"]
+        args += ["--json"] if json_mode else []
+        delay = draw.uniform(0.0, 4.0)
+        status, out, err, waited = _signal_cli(args, delay, number)
+        if method == "greedy-2opt" and status == 0:
+            continue  # done before the signal
+        message = f"trial {trial}: {method} {number} after {delay:.2f} s"
+        assert status is not None, f"{message}: did not exit"
+        assert waited < 5, f"{message}: took {waited:.1f} s"
+        record = _assert_interrupted(status, out, err, json_mode=json_mode, scenario=big)
+        key = "before" if not out else (record or {}).get("status", "interrupted")
+        outcomes[key] += 1
+    assert outcomes["interrupted"] >= 20, outcomes
