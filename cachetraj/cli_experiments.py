@@ -110,8 +110,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     out = args.out or Path(f"{sweep.name}-results.csv")
     started = time.perf_counter()
     frame = _execute(sweep, out, args)
-    if frame is None:
-        return 1
+    if isinstance(frame, int):
+        return frame
     wall = time.perf_counter() - started
     print(f"{len(frame)} runs of {len(sweep.runs)} in {out} ({wall:.1f} s)")
     print(frame["status"].value_counts().to_string())
@@ -144,8 +144,8 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
     runs_path = args.out / f"{args.what}-runs.csv"
     started = time.perf_counter()
     runs = _execute(sweep, runs_path, args)
-    if runs is None:
-        return 1
+    if isinstance(runs, int):
+        return runs
     wall = time.perf_counter() - started
     table, written = paper.write_outputs(args.what, runs, args.out)
     if args.what == "fig2":
@@ -162,9 +162,15 @@ def run_reproduce_command(args: argparse.Namespace) -> int:
 
 
 def _execute(sweep, out: Path, args: argparse.Namespace):
-    """Run the sweep; on a failed run say so in one line and return ``None``."""
+    """Run the sweep: its rows, or the exit status after a failed run (1) or an interrupt
+    (130), said in one line."""
+    from cachetraj.experiments.executors import WorkerLost
     from cachetraj.experiments.store import read_results
     from cachetraj.experiments.sweep import RunError, run_sweep
+
+    def kept() -> str:
+        count = len(read_results(out)) if out.is_file() else 0
+        return f"{count} finished runs are kept in {out}; the same command resumes the sweep"
 
     try:
         return run_sweep(
@@ -175,14 +181,12 @@ def _execute(sweep, out: Path, args: argparse.Namespace):
             force=args.force,
             progress=not args.quiet,
         )
-    except RunError as error:
-        kept = len(read_results(out)) if out.is_file() else 0
-        print(
-            f"cachetraj: error: {error}\n{kept} finished runs are kept in {out}; "
-            "the same command resumes the sweep",
-            file=sys.stderr,
-        )
-        return None
+    except (RunError, WorkerLost) as error:
+        print(f"cachetraj: error: {error}\n{kept()}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"cachetraj: error: interrupted; {kept()}", file=sys.stderr)
+        return 130
 
 
 def _engine(engine: str | None) -> str:

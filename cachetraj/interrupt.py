@@ -27,7 +27,7 @@ SIGNALS: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)
 #: Signals after which the next one raises KeyboardInterrupt.
 PATIENCE = 2
 
-_state = {"requested": False, "count": 0, "signal": None, "depth": 0}
+_state = {"requested": False, "count": 0, "signal": None, "depth": 0, "install": True}
 _callbacks: list[Callable[[], object]] = []
 
 
@@ -58,6 +58,12 @@ def received() -> int | None:
 def reset() -> None:
     """Forget a stop request."""
     _state.update(requested=False, count=0, signal=None)
+
+
+def leave_signals_alone() -> None:
+    """Never install handlers in this process (a sweep's worker: its parent handles the
+    interrupt and ends the workers)."""
+    _state["install"] = False
 
 
 def _handler(signum: int, frame: object) -> None:
@@ -91,7 +97,8 @@ def stopping_on_signals(signals: tuple[int, ...] = SIGNALS) -> Iterator[Stop]:
     stop = Stop()
     outermost = _state["depth"] == 0
     previous = {}
-    if outermost and threading.current_thread() is threading.main_thread():
+    main = threading.current_thread() is threading.main_thread()
+    if outermost and main and _state["install"]:
         for number in signals:
             with contextlib.suppress(ValueError, OSError):
                 previous[number] = signal.signal(number, _handler)

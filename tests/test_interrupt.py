@@ -34,7 +34,7 @@ generate = {{ model = "paper", n = {n}, seed = 1 }}
 @pytest.fixture
 def big(tmp_path):
     path = tmp_path / "big.toml"
-    path.write_text(BIG.format(n=250))
+    path.write_text(BIG.format(n=150))
     return path
 
 

@@ -8,17 +8,26 @@ is killed. Dask is imported only when a :class:`DaskExecutor` is made.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
+import signal
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from cachetraj import interrupt
 from cachetraj.errors import InputError
 
 Row = dict[str, Any]
 Spec = dict[str, Any]
+
+
+class WorkerLost(RuntimeError):
+    """A worker process ended (was killed) during a run."""
 
 
 class Executor(ABC):
@@ -45,6 +54,10 @@ class Executor(ABC):
     def close(self) -> None:
         """Release the workers."""
 
+    def terminate(self) -> None:
+        """Stop every run now and release the workers (after an interrupt)."""
+        self.close()
+
     @property
     def window(self) -> int:
         """Runs kept in flight: enough to keep every worker busy between completions."""
@@ -65,7 +78,11 @@ class LocalExecutor(Executor):
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise InputError(f"must be a positive integer, got {workers!r}", field="workers")
         self.workers = workers
-        self._pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+        self._pool = (
+            ProcessPoolExecutor(max_workers=workers, initializer=_worker_started)
+            if workers > 1
+            else None
+        )
 
     def submit(self, fn: Callable[[Spec], Row], spec: Spec) -> Any:
         if self._pool is None:
@@ -89,7 +106,14 @@ class LocalExecutor(Executor):
                     return
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
-                    yield future.result()
+                    try:
+                        row = future.result()
+                    except BrokenProcessPool:
+                        time.sleep(0.2)  # a SIGTERM to the process group: ours comes next
+                        raise WorkerLost(
+                            "a worker process ended without finishing its run (killed?)"
+                        ) from None
+                    yield row
         finally:
             for future in pending:
                 future.cancel()
@@ -98,6 +122,31 @@ class LocalExecutor(Executor):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+    def terminate(self) -> None:
+        """Kill the worker processes (their runs are lost) and release the pool: waiting
+        for a pool whose workers were interrupted can hang (seen with Ctrl-C)."""
+        if self._pool is None:
+            return
+        pool, self._pool = self._pool, None
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        for process in processes:
+            with contextlib.suppress(Exception):
+                process.kill()
+        for process in processes:
+            with contextlib.suppress(Exception):
+                process.join(timeout=2.0)
+        with contextlib.suppress(Exception):
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _worker_started() -> None:
+    # Ctrl-C reaches the whole process group: the parent alone handles it (it kills the
+    # workers); a worker's solve is never cut short into a row (cachetraj.interrupt), and
+    # SIGTERM ends a worker quietly (the parent's handler, inherited by fork, would raise)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    interrupt.leave_signals_alone()
 
 
 class DaskExecutor(Executor):
@@ -155,6 +204,10 @@ class DaskExecutor(Executor):
     def close(self) -> None:
         if self._own_client:
             self.client.close()
+
+    def terminate(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()
 
 
 class _Done:

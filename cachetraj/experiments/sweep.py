@@ -14,6 +14,7 @@ from typing import Any
 
 import pandas as pd
 
+from cachetraj import interrupt
 from cachetraj.errors import InputError
 from cachetraj.experiments.executors import Executor, make_executor
 from cachetraj.experiments.store import ResultStore, read_results, write_parquet
@@ -54,40 +55,54 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     if params.get("engine") is not None:
         options["engine"] = params["engine"]
     started = time.perf_counter()
-    try:
-        if catalogue is None:
-            from cachetraj.check import check_result
-            from cachetraj.methods import solve
-
-            result = solve(
-                instance,
-                params["method"],
-                time_limit=params.get("time_limit"),
-                seed=params.get("seed", 0),
-                **options,
-            )
-            check_result(instance, result)
-        else:
-            from cachetraj.caching import solve_caching
-            from cachetraj.caching.check import check_caching_result
-
-            result = solve_caching(
-                instance,
-                catalogue,
-                method=params["method"],
-                time_limit=params.get("time_limit"),
-                seed=params.get("seed", 0),
-                **options,
-            )
-            check_caching_result(instance, catalogue, result)
-    except Exception as error:
-        problem = f"{type(error).__name__}: {error}"
+    # An interrupt must not become a row (the resumed sweep would keep a cut-short run):
+    # the solve stops at once and the run is abandoned with KeyboardInterrupt.
+    failure = None
+    with interrupt.stopping_on_signals() as stop:
+        try:
+            result = _solve(instance, catalogue, params, options)
+        except Exception as error:
+            failure = error
+    if stop.requested:
+        raise KeyboardInterrupt
+    if failure is not None:
+        problem = f"{type(failure).__name__}: {failure}"
         raise RunError(f"run {json.dumps(params)} failed: {problem}") from None
     wall = time.perf_counter() - started
     row = {"key": spec["key"], **params, **result.to_row()}
     if not result.runtime_s:
         row["runtime_s"] = wall
     return row
+
+
+def _solve(instance, catalogue, params: Mapping[str, Any], options: dict[str, Any]):
+    """The run's solve, its result checked."""
+    if catalogue is None:
+        from cachetraj.check import check_result
+        from cachetraj.methods import solve
+
+        result = solve(
+            instance,
+            params["method"],
+            time_limit=params.get("time_limit"),
+            seed=params.get("seed", 0),
+            **options,
+        )
+        check_result(instance, result)
+    else:
+        from cachetraj.caching import solve_caching
+        from cachetraj.caching.check import check_caching_result
+
+        result = solve_caching(
+            instance,
+            catalogue,
+            method=params["method"],
+            time_limit=params.get("time_limit"),
+            seed=params.get("seed", 0),
+            **options,
+        )
+        check_caching_result(instance, catalogue, result)
+    return result
 
 
 class RunError(RuntimeError):
@@ -162,10 +177,14 @@ def run_sweep(
                 for row in executor.map_unordered(run, todo):
                     store.append(row)
                     bar.update()
-            finally:
+            except BaseException:
                 bar.close()
-                if own:
-                    executor.close()
+                if own:  # an interrupt or a failed run: the runs in flight are abandoned
+                    executor.terminate()
+                raise
+            bar.close()
+            if own:
+                executor.close()
         frame = read_results(out)
     order = {spec["key"]: position for position, spec in enumerate(sweep.runs)}
     frame = frame.sort_values("key", key=lambda keys: keys.map(order)).reset_index(drop=True)

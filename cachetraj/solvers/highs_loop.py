@@ -107,6 +107,15 @@ def solve_highs_loop(
     first = greedy_tour(instance)  # None only if no tour fits at all
     if first is None:
         return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began)
+    if interrupt.requested():  # stopped already: the greedy tour, every reachable score
+        return Result.from_indices(
+            instance,
+            first,
+            method=METHOD,
+            status="time_limit",
+            bound=float(instance.scores[reachable(instance)].sum()),
+            runtime_s=time.perf_counter() - began,
+        )
     model = build_utd_model(instance)
     build_s = time.perf_counter() - began
     outcome = solve_model_by_cuts(
@@ -227,6 +236,8 @@ def solve_model_by_cuts(
         return finish("optimal" if best.tour is not None else "infeasible")
     if met():  # the start tour visits every location in reach
         return finish("optimal")
+    if interrupt.requested():  # stopped already: no HiGHS to set up
+        return finish("time_limit")
 
     solver = _persistent_highs(
         model, seed=seed, mip_gap=mip_gap, warm_start=warm_start, log=verbose
