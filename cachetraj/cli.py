@@ -150,7 +150,12 @@ def run_solve(args: argparse.Namespace) -> int:
     # Only the report goes to stdout: anything a solver prints (Python or C) goes to stderr.
     # Ctrl-C or SIGTERM during the solve is its time limit reached now (exit 130).
     with solver_output_to_stderr(), interrupt.stopping_on_signals() as stop:
-        result = solver(instance)
+        try:
+            result = solver(instance)
+        except InputError as error:  # e.g. too large for the method: name the file
+            if error.source is not None:
+                raise
+            raise InputError(error.problem, source=str(args.path), field=error.field) from None
     if stop.requested:
         result = result.interrupted()
 

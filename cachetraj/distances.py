@@ -16,9 +16,68 @@ its name and documented on the class, as in TSPLIB:
 
 from __future__ import annotations
 
+import math
+import os
 from abc import ABC, abstractmethod
 
 import numpy as np
+
+from cachetraj.errors import InputError
+
+#: Environment variable capping the dense travel-time matrix, in bytes (``4G``, ``500M``).
+MATRIX_LIMIT_VARIABLE = "CACHETRAJ_MATRIX_LIMIT"
+#: Default cap: 2 GiB, a matrix of 16 384 locations.
+DEFAULT_MATRIX_LIMIT = 2 * 2**30
+#: Methods that work without the dense matrix (candidate lists on coordinates).
+WITHOUT_MATRIX = ("heuristic",)
+
+
+class MatrixTooLarge(InputError):
+    """The dense travel-time matrix would exceed :func:`matrix_limit`."""
+
+
+def matrix_limit() -> int:
+    """The largest dense matrix built, in bytes: ``$CACHETRAJ_MATRIX_LIMIT`` or 2 GiB."""
+    text = os.environ.get(MATRIX_LIMIT_VARIABLE, "").strip()
+    if not text:
+        return DEFAULT_MATRIX_LIMIT
+    units = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+    scale = units.get(text[-1].upper(), 1)
+    number = text[:-1] if text[-1].upper() in units else text
+    try:
+        value = float(number.removesuffix("i").removesuffix("B"))
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(
+            f"must be a size in bytes such as 4G or 500M, got {text!r}",
+            field=MATRIX_LIMIT_VARIABLE,
+        )
+    return int(value * scale)
+
+
+def matrix_bytes(n: int) -> int:
+    """Bytes of a dense ``n x n`` matrix of floats."""
+    return 8 * n * n
+
+
+def check_matrix_size(n: int) -> None:
+    """Refuse (:class:`MatrixTooLarge`) a dense matrix of ``n`` locations over the cap."""
+    limit = matrix_limit()
+    if matrix_bytes(n) > limit:
+        raise MatrixTooLarge(
+            f"{n} locations need a dense travel-time matrix of {_size(matrix_bytes(n))}, "
+            f"over the limit of {_size(limit)} (set {MATRIX_LIMIT_VARIABLE} to change it); "
+            f"method {' or '.join(map(repr, WITHOUT_MATRIX))} works without it"
+        )
+
+
+def _size(count: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if count < 1024:
+            return f"{count:.3g} {unit}"
+        count /= 1024
+    return f"{count:.3g} TiB"
 
 
 class Metric(ABC):
@@ -35,10 +94,23 @@ class Metric(ABC):
         """Travel times from ``i[k]`` to ``j[k]`` for index arrays of one shape."""
 
     def matrix(self) -> np.ndarray:
-        """The dense ``n x n`` travel-time matrix (computed once, read-only)."""
+        """The dense ``n x n`` travel-time matrix (computed once, read-only).
+
+        Raises
+        ------
+        MatrixTooLarge
+            If it would take more than :func:`matrix_limit` bytes (checked before any of it
+            is allocated).
+        """
         if self._matrix is None:
-            rows, cols = np.meshgrid(np.arange(self.n), np.arange(self.n), indexing="ij")
-            matrix = np.asarray(self.pairs(rows, cols), dtype=float)
+            check_matrix_size(self.n)
+            matrix = np.empty((self.n, self.n))
+            cols = np.arange(self.n)
+            step = max(1, (1 << 20) // max(1, self.n))  # rows per block: ~8 MB temporaries
+            for first in range(0, self.n, step):
+                rows = np.arange(first, min(self.n, first + step))
+                block = np.broadcast_arrays(rows[:, None], cols[None, :])
+                matrix[rows[0] : rows[-1] + 1] = self.pairs(*block)
             np.fill_diagonal(matrix, 0.0)
             matrix.setflags(write=False)
             self._matrix = matrix

@@ -52,7 +52,16 @@ def large_heuristic(
     pair = _pair_times(instance)
     if pair(instance.start, instance.end) > instance.budget + BUDGET_TOL:
         return Result.infeasible("heuristic", runtime_s=time.perf_counter() - began)
-    neighbours = nearest_neighbours(instance, NEIGHBOURS)
+    neighbours = nearest_neighbours(instance, NEIGHBOURS, deadline)
+    if neighbours is None:  # out of time before the candidate lists were done
+        return Result.from_indices(
+            instance,
+            [instance.start, instance.end],
+            method="heuristic",
+            status="feasible",
+            runtime_s=time.perf_counter() - began,
+            stats={"rounds": 0, "neighbours": 0, "pool": 0, "iterations": 0},
+        )
     tour = _Tour(instance, neighbours)
     start, end = instance.start, instance.end
     first = np.concatenate(
@@ -63,14 +72,14 @@ def large_heuristic(
             neighbours.reverse(end),
         )
     )
-    tour.fill(tour.unvisited(np.unique(first)), via=start)
+    tour.fill(tour.unvisited(np.unique(first)), via=start, deadline=deadline)
     rounds = 0
     while max_iterations is None or rounds < max_iterations:
         if clock() >= deadline:
             break
         rounds += 1
         tour.load(shorten(instance, neighbours, tour.sequence(), deadline))
-        if not tour.fill(tour.unvisited(tour.near_tour())):
+        if not tour.fill(tour.unvisited(tour.near_tour()), deadline=deadline):
             break  # the budget shortening freed takes no one
     t = tour.sequence()
     polished = 0
@@ -258,16 +267,23 @@ class _Tour:
         nodes = np.asarray(nodes, dtype=np.int64)
         return nodes[~self.on[nodes] & (self.scores[nodes] > 0)]
 
-    def fill(self, candidates: np.ndarray, via: int | None = None) -> bool:
+    def fill(
+        self, candidates: np.ndarray, via: int | None = None, deadline: float = np.inf
+    ) -> bool:
         """Ratio insertion from a heap, starting with ``candidates``; whether any went in.
 
         Each candidate is priced at the hops next to its tour neighbours and, if given, next
-        to the tour location ``via``.
+        to the tour location ``via``. Stops at ``deadline`` (every step keeps the tour
+        within the budget).
         """
         heap: list[tuple] = []
         self._push(heap, candidates, via)
         inserted = False
+        steps = 0
         while heap:
+            steps += 1
+            if steps % 64 == 0 and clock() >= deadline:
+                break
             _, _, u, version, a, b, cost = heapq.heappop(heap)
             if self.on[u] or version != self.version[u]:
                 continue

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 
+from cachetraj.errors import InputError
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.result import Result
 
@@ -37,7 +38,7 @@ def solve_brute_force(
 
     Raises
     ------
-    ValueError
+    InputError
         If the instance has more than :data:`MAX_OPTIONAL` optional locations.
     """
     began = time.perf_counter()
@@ -45,8 +46,9 @@ def solve_brute_force(
     optional = [int(k) for k in instance.customers]
     m = len(optional)
     if m > MAX_OPTIONAL:
-        raise ValueError(
-            f"brute force handles at most {MAX_OPTIONAL} optional locations, the instance has {m}"
+        raise InputError(
+            f"brute force handles at most {MAX_OPTIONAL} optional locations, the instance has "
+            f"{m}; use the exact method"
         )
     times = instance.times.tolist()
     s, e = instance.start, instance.end
