@@ -35,6 +35,9 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: Methods that run no compiled code (the others load it before their clock starts).
+NO_COMPILED_CODE = ("greedy", "greedy-added", "brute-force")
+
 #: Exit status after an interrupt (Ctrl-C or SIGTERM), as shells report SIGINT.
 INTERRUPTED = 130
 
@@ -147,6 +150,12 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
+    if args.method not in NO_COMPILED_CODE:
+        # compiling (after an installation or a change) takes seconds and cannot stop
+        # early: a signal during it ends the command instead (one line, exit 130)
+        from cachetraj.heuristics.ils import warm_up
+
+        warm_up()
     # Only the report goes to stdout: anything a solver prints (Python or C) goes to stderr.
     # Ctrl-C or SIGTERM during the solve is its time limit reached now (exit 130).
     with solver_output_to_stderr(), interrupt.stopping_on_signals() as stop:
