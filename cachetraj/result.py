@@ -108,10 +108,11 @@ class Result:
     ) -> Result:
         """Result for a tour given as instance indices.
 
-        The length is summed along the tour; ``score`` defaults to the summed scores of its
+        A closed tour is put in :func:`canonical_direction`, so that equal answers print
+        equal. The length is summed along the tour; ``score`` defaults to the summed scores of its
         distinct locations (pass the method's own value, e.g. a caching reward, to override).
         """
-        tour = [int(k) for k in tour]
+        tour = canonical_direction(instance, [int(k) for k in tour])
         length = instance.tour_length(tour)
         if score is None:
             score = instance.tour_score(tour)
@@ -187,6 +188,21 @@ class Result:
             runtime_s=float(row.get("runtime_s", 0.0)),
             cache=None if cache is None else tuple(cache),
         )
+
+
+def canonical_direction(instance: Instance, tour: list[int]) -> list[int]:
+    """A closed tour run in the direction whose index sequence is lexicographically
+    smaller, if the other direction is as long (always, for symmetric times); a path as
+    it is (its direction is fixed)."""
+    if len(tour) < 4 or tour[0] != tour[-1]:
+        return tour
+    backward = tour[::-1]
+    if backward >= tour:
+        return tour
+    there, back = instance.tour_length(tour), instance.tour_length(backward)
+    if abs(there - back) > 1e-9 * max(1.0, abs(there)):
+        return tour  # asymmetric times: the direction matters
+    return backward
 
 
 def _missing(value: Any) -> bool:
