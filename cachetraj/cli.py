@@ -125,6 +125,13 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--time-limit", type=float, metavar="S", help="wall-clock seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed of randomised methods")
+    parser.add_argument(
+        "--max-iterations",
+        type=int,
+        metavar="N",
+        help="run the local search N rounds instead of until the time limit (the same "
+        "answer on any machine); exact solves keep --time-limit",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
     parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
@@ -145,6 +152,8 @@ def run_solve(args: argparse.Namespace) -> int:
         )
     if args.seed < 0:
         raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise InputError(f"must be positive, got {args.max_iterations}", field="--max-iterations")
 
     instance, catalogue, unit = _load(args.path)
     if args.budget is not None:
@@ -158,7 +167,13 @@ def run_solve(args: argparse.Namespace) -> int:
         warm_up()
     # Only the report goes to stdout: anything a solver prints (Python or C) goes to stderr.
     # Ctrl-C or SIGTERM during the solve is its time limit reached now (exit 130).
-    with solver_output_to_stderr(), interrupt.stopping_on_signals() as stop:
+    from cachetraj.heuristics.ils import work_limit
+
+    with (
+        solver_output_to_stderr(),
+        interrupt.stopping_on_signals() as stop,
+        work_limit(args.max_iterations),
+    ):
         try:
             result = solver(instance)
         except InputError as error:  # e.g. too large for the method: name the file
@@ -211,10 +226,16 @@ def _load(path: Path) -> tuple[Any, Any, str]:
     return read_instance(path), None, ""
 
 
+#: Methods whose stopping rule is a proof or the time limit (never an iteration budget).
+PROVING = ("exact", "highs-loop", "brute-force")
+
+
 def _solver(args: argparse.Namespace, catalogue: Any):
     """The solve to run, with the method, its options and the engine checked before any work
     starts (by the same registries as the Python API and the sweeps)."""
     options = {} if args.engine is None else {"engine": args.engine}
+    if args.max_iterations is not None and args.method not in PROVING:
+        args.time_limit = None  # the iteration budget is the stopping rule
     if catalogue is not None:
         from cachetraj.caching.solve import CACHING_METHODS, ENGINES, solve_caching
 

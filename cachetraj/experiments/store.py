@@ -44,6 +44,9 @@ class ResultStore:
         The run keys of the sweep this file is for (to tell its rows from another sweep's).
     force
         Start afresh even if the file holds another sweep's results.
+    agree
+        Column -> the values this sweep's rows take there (e.g. ``stopping``): a file with
+        rows of other values was made under other conditions and is not resumed.
     """
 
     def __init__(
@@ -53,8 +56,10 @@ class ResultStore:
         keys: Collection[str],
         *,
         force: bool = False,
+        agree: Mapping[str, Collection[str]] | None = None,
     ):
         self.path = Path(path)
+        self._agree = dict(agree or {})
         self.columns = list(columns)
         if not self.columns or self.columns[0] != "key":
             raise ValueError("the first column must be 'key'")
@@ -107,6 +112,8 @@ class ResultStore:
         problem = None
         if header is None:
             problem = "it is not UTF-8 text"
+        elif (disagree := self._disagreement(header, rows)) is not None:
+            problem = disagree
         elif header != self.columns:
             problem = f"its columns ({', '.join(header)}) differ from this sweep's"
         elif any(len(row) != len(header) for row in rows):
@@ -120,6 +127,19 @@ class ResultStore:
                 source=str(self.path),
             )
         self.done = set(keys)
+
+    def _disagreement(self, header: list[str], rows: list[list[str]]) -> str | None:
+        for column, allowed in self._agree.items():
+            if column not in header:
+                continue
+            at = header.index(column)
+            found = sorted({row[at] for row in rows if len(row) > at} - set(allowed))
+            if found:
+                return (
+                    f"its rows were made under {column} {', '.join(map(repr, found))}, this "
+                    f"sweep's under {', '.join(map(repr, sorted(allowed)))}"
+                )
+        return None
 
     def _start_afresh(self) -> None:
         os.ftruncate(self._fd, 0)

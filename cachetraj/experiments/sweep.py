@@ -20,14 +20,17 @@ from cachetraj.experiments.executors import Executor, make_executor
 from cachetraj.experiments.store import ResultStore, read_results, write_parquet
 from cachetraj.experiments.sweep_file import (
     PARAMETERS,
+    PROVING,
     RESULT_COLUMNS,
     Parameter,
     Sweep,
     build_problem,
     load_sweep,
     run_key,
+    stopping_rule,
     sweep_from_dict,
 )
+from cachetraj.heuristics.ils import work_limit
 
 __all__ = [
     "PARAMETERS",
@@ -58,7 +61,7 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     # An interrupt must not become a row (the resumed sweep would keep a cut-short run):
     # the solve stops at once and the run is abandoned with KeyboardInterrupt.
     failure = None
-    with interrupt.stopping_on_signals() as stop:
+    with interrupt.stopping_on_signals() as stop, work_limit(params.get("max_iterations")):
         try:
             result = _solve(instance, catalogue, params, options)
         except Exception as error:
@@ -69,7 +72,14 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
         problem = f"{type(failure).__name__}: {failure}"
         raise RunError(f"run {json.dumps(params)} failed: {problem}") from None
     wall = time.perf_counter() - started
-    row = {"key": spec["key"], **params, **result.to_row()}
+    row = {
+        "seed": params.get("seed", 0),
+        "key": spec["key"],
+        **params,
+        **result.to_row(),
+        "stopping": stopping_rule(params),
+        "iterations": result.stats.get("iterations"),
+    }
     if not result.runtime_s:
         row["runtime_s"] = wall
     return row
@@ -77,6 +87,9 @@ def execute_run(spec: Mapping[str, Any]) -> dict[str, Any]:
 
 def _solve(instance, catalogue, params: Mapping[str, Any], options: dict[str, Any]):
     """The run's solve, its result checked."""
+    time_limit = params.get("time_limit")
+    if params.get("max_iterations") is not None and params["method"] not in PROVING:
+        time_limit = None  # the iteration budget is the stopping rule
     if catalogue is None:
         from cachetraj.check import check_result
         from cachetraj.methods import solve
@@ -84,7 +97,7 @@ def _solve(instance, catalogue, params: Mapping[str, Any], options: dict[str, An
         result = solve(
             instance,
             params["method"],
-            time_limit=params.get("time_limit"),
+            time_limit=time_limit,
             seed=params.get("seed", 0),
             **options,
         )
@@ -97,7 +110,7 @@ def _solve(instance, catalogue, params: Mapping[str, Any], options: dict[str, An
             instance,
             catalogue,
             method=params["method"],
-            time_limit=params.get("time_limit"),
+            time_limit=time_limit,
             seed=params.get("seed", 0),
             **options,
         )
@@ -159,7 +172,8 @@ def run_sweep(
         except ImportError:
             raise InputError("writing Parquet needs pyarrow", field="--out") from None
         out = out.with_suffix(".csv")
-    with ResultStore(out, sweep.columns, sweep.keys, force=force) as store:
+    agree = {"stopping": sweep.stopping_rules}
+    with ResultStore(out, sweep.columns, sweep.keys, force=force, agree=agree) as store:
         todo = [spec for spec in sweep.runs if spec["key"] not in store.done]
         if todo:
             own = executor is None

@@ -22,7 +22,10 @@ Grid parameters (:data:`PARAMETERS`): ``budget`` (minutes) replaces the instance
 ``capacity`` the cache capacity; ``files``, ``exponent`` and ``locality`` the Zipf catalogue's
 settings (a Zipf ``[caching]`` table is needed); ``n`` the generator's number of locations;
 ``seed`` seeds every generated part (the generator's locations, the Zipf catalogue) and the
-solve; ``method``, ``engine`` and ``time_limit`` choose and limit the solve (methods and
+solve; ``max_iterations`` runs the heuristics that many rounds instead of until a time
+limit (the rows then depend on the seed alone, not on the machine or the number of workers;
+the exact methods keep ``time_limit``); ``method``, ``engine`` and ``time_limit`` choose and
+limit the solve (methods and
 engines are checked by the registries the CLI and the Python API use: UTD ones, or the
 caching ones for a caching base). ``engine`` only applies to the ``exact`` method: runs
 that differ in it alone are one run for the others.
@@ -82,7 +85,21 @@ PARAMETERS: dict[str, Parameter] = {
     "method": Parameter(lambda v: isinstance(v, str), "a method name"),
     "engine": Parameter(lambda v: isinstance(v, str), "an exact engine name"),
     "time_limit": Parameter(lambda v: _number(v) and v > 0, "a positive number of seconds"),
+    "max_iterations": Parameter(lambda v: _integer(v) and v >= 1, "a positive integer"),
 }
+
+#: Columns after the results: how the run stopped (``iterations``: under ``max_iterations``,
+#: the same row on any machine; ``time``: a time limit or the method's own end), the
+#: search's iterations, and the seed (when it is not a grid parameter).
+RUN_COLUMNS = ("stopping", "iterations")
+
+#: Methods whose stopping rule is a proof or the time limit (never an iteration budget).
+PROVING = ("exact", "highs-loop", "brute-force")
+
+
+def stopping_rule(params: Mapping[str, Any]) -> str:
+    """``iterations`` if the run's heuristics stop after ``max_iterations``, else ``time``."""
+    return "iterations" if params.get("max_iterations") is not None else "time"
 
 
 @dataclass(frozen=True)
@@ -127,7 +144,13 @@ class Sweep:
     @property
     def columns(self) -> list[str]:
         """Columns of the results file."""
-        return ["key", *self.parameters, *RESULT_COLUMNS]
+        seed = [] if "seed" in self.parameters else ["seed"]
+        return ["key", *self.parameters, *RESULT_COLUMNS, *RUN_COLUMNS, *seed]
+
+    @property
+    def stopping_rules(self) -> set[str]:
+        """The stopping rules of the runs (:func:`stopping_rule`)."""
+        return {stopping_rule(run["params"]) for run in self.runs}
 
     @property
     def keys(self) -> set[str]:

@@ -21,9 +21,11 @@ that depends on the seed alone.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import time
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Iterator, Sequence
 
 import numpy as np
 
@@ -81,6 +83,8 @@ def heuristic(
         budget. ``stats`` holds the iterations run and the one that found the best tour.
     """
     began = time.perf_counter()
+    if max_iterations is None and _WORK_LIMIT.get() is not None:
+        max_iterations, time_limit = _WORK_LIMIT.get(), None  # iterations, not wall time
     if time_limit is None and max_iterations is None:
         time_limit = DEFAULT_TIME_LIMIT
     deadline = np.inf if time_limit is None else began + time_limit
@@ -103,6 +107,31 @@ def heuristic(
         runtime_s=time.perf_counter() - began,
         stats={"iterations": iterations, "best_iteration": found},
     )
+
+
+#: The iteration budget of :func:`work_limit`, if one is in force.
+_WORK_LIMIT: contextvars.ContextVar[int | None] = contextvars.ContextVar(
+    "cachetraj_work_limit", default=None
+)
+
+
+@contextlib.contextmanager
+def work_limit(iterations: int | None) -> Iterator[None]:
+    """Within the block, every ``heuristic`` search not given ``max_iterations`` runs
+    ``iterations`` perturbation rounds and ignores its time limit, also when a caching
+    method or an exact engine's start calls it: the result then depends on the seed alone,
+    not on the machine or its load (``None``: no change).
+    """
+    if iterations is None:
+        yield
+        return
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+        raise InputError(f"must be a positive integer, got {iterations!r}", field="max_iterations")
+    token = _WORK_LIMIT.set(iterations)
+    try:
+        yield
+    finally:
+        _WORK_LIMIT.reset(token)
 
 
 def _initial_tour(instance: Instance, initial: Sequence[Hashable] | None) -> np.ndarray | None:
