@@ -220,6 +220,8 @@ def _load(path: Path) -> tuple[Any, Any, str]:
     """Instance, caching catalogue (or ``None``) and time unit of a file."""
     from cachetraj.io import load_scenario, read_instance
 
+    if path.is_dir():
+        raise InputError("is a directory, not an instance file", source=str(path))
     if path.suffix.lower() == ".toml":
         scenario = load_scenario(path)
         return scenario.instance, scenario.catalogue, " min"
@@ -320,9 +322,11 @@ def run_check(args: argparse.Namespace) -> int:
     from cachetraj.check import check
     from cachetraj.errors import TourError
 
-    instance, _, unit = _load(args.path)
+    instance, catalogue, unit = _load(args.path)
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
+    # a caching scenario's reward depends on the cache: the tour alone gives its demand
+    what = "score" if catalogue is None else "demand (the reward depends on the cache)"
     tokens = args.tour.replace(",", " ").split() if args.tour is not None else _csv_ids(args.csv)
     # Ids typed or read as text: match them to the instance's ids (ints for benchmarks).
     by_text = {str(location): location for location in instance.ids}
@@ -334,7 +338,7 @@ def run_check(args: argparse.Namespace) -> int:
         return 1
     print(
         f"feasible: {len(set(tour))} locations, length {checked.length:.6g} of "
-        f"{instance.budget:.6g}{unit}, score {checked.score:.6g}"
+        f"{instance.budget:.6g}{unit}, {what} {checked.score:.6g}"
     )
     return 0
 

@@ -108,6 +108,14 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 
     sweep = load_sweep(args.sweep_file)
     out = args.out or Path(f"{sweep.name}-results.csv")
+    if out.suffix.lower() not in (".csv", ".parquet"):
+        raise InputError(
+            f"unknown results type {out.suffix or '(none)'!r}; use .csv or .parquet",
+            source=str(out),
+            field="--out",
+        )
+    if out.is_dir():
+        raise InputError("is a directory", source=str(out), field="--out")
     started = time.perf_counter()
     frame = _execute(sweep, out, args)
     if isinstance(frame, int):

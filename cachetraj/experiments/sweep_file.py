@@ -182,9 +182,13 @@ def load_sweep(path: str | Path) -> Sweep:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError("no such sweep file", source=source) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, not a sweep file", source=source) from None
     except OSError as error:
         raise InputError(f"cannot read: {error.strerror}", source=source) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+    except UnicodeDecodeError as error:
+        raise InputError(f"not a UTF-8 text file (byte {error.start})", source=source) from None
+    except tomllib.TOMLDecodeError as error:
         raise InputError(f"not valid TOML: {error}", source=source) from None
     return sweep_from_dict(data, base_dir=path.parent, source=source)
 
@@ -256,8 +260,21 @@ def _validate_base(data: Mapping[str, Any], base_dir: Path, source: str) -> dict
     except InputError as error:
         raise InputError(str(error), source=source, field="scenario/generator") from None
     except TypeError as error:
+        if "generator" in base:
+            _check_generator_keys(base["generator"], source)
         raise InputError(str(error), source=source, field="generator") from None
     return base
+
+
+def _check_generator_keys(generator: Mapping[str, Any], source: str) -> None:
+    """Refuse a key the paper generator does not take (with the closest one)."""
+    import inspect
+
+    from cachetraj.generate import paper_instance
+
+    parameters = inspect.signature(paper_instance).parameters
+    allowed = ("model", "budget_min", *(name for name in parameters if name != "budget_min"))
+    check_keys(generator, allowed, source=source, prefix="generator.")
 
 
 def _validate_values(key: str, values: Any, source: str) -> list[Any]:

@@ -20,6 +20,8 @@ def read_instance(path: str | Path) -> Instance:
     ``.toml``: the instance of :func:`load_scenario`; ``.oplib``: :func:`read_oplib`;
     ``.txt``: :func:`read_kul`.
     """
+    if Path(path).is_dir():
+        raise InputError("is a directory, not an instance file", source=str(path))
     suffix = Path(path).suffix.lower()
     if suffix == ".toml":
         return load_scenario(path).instance
