@@ -221,7 +221,7 @@ def _load(path: Path) -> tuple[Any, Any, str]:
     from cachetraj.io import load_scenario, read_instance
 
     if path.is_dir():
-        raise InputError("is a directory, not an instance file", source=str(path))
+        raise InputError("is a directory, not a file", source=str(path))
     if path.suffix.lower() == ".toml":
         scenario = load_scenario(path)
         return scenario.instance, scenario.catalogue, " min"

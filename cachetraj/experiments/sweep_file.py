@@ -183,7 +183,7 @@ def load_sweep(path: str | Path) -> Sweep:
     except FileNotFoundError:
         raise InputError("no such sweep file", source=source) from None
     except IsADirectoryError:
-        raise InputError("is a directory, not a sweep file", source=source) from None
+        raise InputError("is a directory, not a file", source=source) from None
     except OSError as error:
         raise InputError(f"cannot read: {error.strerror}", source=source) from None
     except UnicodeDecodeError as error:

@@ -21,7 +21,7 @@ def read_instance(path: str | Path) -> Instance:
     ``.txt``: :func:`read_kul`.
     """
     if Path(path).is_dir():
-        raise InputError("is a directory, not an instance file", source=str(path))
+        raise InputError("is a directory, not a file", source=str(path))
     suffix = Path(path).suffix.lower()
     if suffix == ".toml":
         return load_scenario(path).instance
