@@ -160,11 +160,15 @@ def run_solve(args: argparse.Namespace) -> int:
         instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
     if args.method not in NO_COMPILED_CODE:
-        # compiling (after an installation or a change) takes seconds and cannot stop
-        # early: a signal during it ends the command instead (one line, exit 130)
+        # Loading (or, after a change, compiling) the machine code cannot stop early, and a
+        # KeyboardInterrupt raised in numba's loader callbacks is swallowed (the signal was
+        # lost): a signal during it is held, then ends the command (one line, exit 130).
         from cachetraj.heuristics.ils import warm_up
 
-        warm_up()
+        with interrupt.stopping_on_signals() as held:
+            warm_up()
+        if held.requested:
+            raise KeyboardInterrupt
     # Only the report goes to stdout: anything a solver prints (Python or C) goes to stderr.
     # Ctrl-C or SIGTERM during the solve is its time limit reached now (exit 130).
     from cachetraj.heuristics.ils import work_limit
