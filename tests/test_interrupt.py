@@ -140,8 +140,10 @@ def test_signals_at_random_moments(big):
         args += ["--json"] if json_mode else []
         delay = draw.uniform(0.0, 4.0)
         status, out, err, waited = _signal_cli(args, delay, number)
-        if method == "greedy-2opt" and status == 0:
-            continue  # done before the signal
+        if status in (0, -signal.SIGTERM) and out and json_mode:
+            # done before the signal (SIGTERM while exiting ends the process as by default)
+            assert json.loads(out)["status"] != "interrupted"
+            continue
         message = f"trial {trial}: {method} {number} after {delay:.2f} s"
         assert status is not None, f"{message}: did not exit"
         assert waited < 5, f"{message}: took {waited:.1f} s"

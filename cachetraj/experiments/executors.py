@@ -12,10 +12,11 @@ import contextlib
 import itertools
 import os
 import signal
+import threading
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, InvalidStateError, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
@@ -130,14 +131,29 @@ class LocalExecutor(Executor):
             return
         pool, self._pool = self._pool, None
         processes = list((getattr(pool, "_processes", None) or {}).values())
-        for process in processes:
+        manager = getattr(pool, "_executor_manager_thread", None)
+        # The pool's manager thread then marks the runs in flight broken, and on Python 3.11
+        # raises InvalidStateError for those already cancelled (printed as a traceback).
+        previous = threading.excepthook
+
+        def quiet(args):
+            if not issubclass(args.exc_type, InvalidStateError):
+                previous(args)
+
+        threading.excepthook = quiet
+        try:
+            for process in processes:
+                with contextlib.suppress(Exception):
+                    process.kill()
+            for process in processes:
+                with contextlib.suppress(Exception):
+                    process.join(timeout=2.0)
             with contextlib.suppress(Exception):
-                process.kill()
-        for process in processes:
-            with contextlib.suppress(Exception):
-                process.join(timeout=2.0)
-        with contextlib.suppress(Exception):
-            pool.shutdown(wait=False, cancel_futures=True)
+                pool.shutdown(wait=False, cancel_futures=True)
+            if manager is not None:
+                manager.join(timeout=2.0)
+        finally:
+            threading.excepthook = previous
 
 
 def _worker_started() -> None:
