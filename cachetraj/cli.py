@@ -16,12 +16,14 @@ import csv
 import importlib
 import json
 import math
+import os
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cachetraj import report
+from cachetraj import interrupt, report
 from cachetraj.errors import InputError
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
@@ -33,19 +35,46 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: Methods that run no compiled code (the others load it before their clock starts).
+NO_COMPILED_CODE = ("greedy", "greedy-added", "brute-force")
+
+#: Exit status after an interrupt (Ctrl-C or SIGTERM), as shells report SIGINT.
+INTERRUPTED = 130
+
+
 def main(argv: Sequence[str] | None = None, *, prog: str = "cachetraj") -> int:
-    """Run the command line; returns the exit status (0 success, 2 bad input)."""
+    """Run the command line; returns the exit status (0 success, 2 bad input, 130
+    interrupted)."""
     args = build_parser(prog=prog).parse_args(argv)
     _configure_logging(args.verbose)
     try:
-        return args.run(args)
+        with _terminate_as_interrupt():
+            return args.run(args)
     except InputError as error:
         return _fail(str(error))
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
         return _fail(f"{where}{error.strerror or error}")
     except KeyboardInterrupt:
-        return _fail("interrupted", status=130)
+        return _fail("interrupted", status=INTERRUPTED)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt (as Ctrl-C does) while the block runs."""
+
+    def raise_interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, raise_interrupt)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def build_parser(prog: str = "cachetraj") -> argparse.ArgumentParser:
@@ -129,6 +158,13 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--time-limit", type=float, metavar="S", help="wall-clock seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed of randomised methods")
+    parser.add_argument(
+        "--max-iterations",
+        type=int,
+        metavar="N",
+        help="run the local search N rounds instead of until the time limit (the same "
+        "answer on any machine); exact solves keep --time-limit",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
     parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
@@ -170,6 +206,8 @@ def run_solve(args: argparse.Namespace) -> int:
         )
     if args.seed < 0:
         raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise InputError(f"must be positive, got {args.max_iterations}", field="--max-iterations")
 
     instance, catalogue, unit, altitude = _load(args.path)
     for path in args.export:
@@ -177,10 +215,33 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
     solver = _solver(args, catalogue)
-    # Only JSON goes to stdout in --json mode: anything a solver prints is sent to stderr.
-    redirect = contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext()
-    with redirect:
-        result = solver(instance)
+    if args.method not in NO_COMPILED_CODE:
+        # Loading (or, after a change, compiling) the machine code cannot stop early, and a
+        # KeyboardInterrupt raised in numba's loader callbacks is swallowed (the signal was
+        # lost): a signal during it is held, then ends the command (one line, exit 130).
+        from cachetraj.heuristics.ils import warm_up
+
+        with interrupt.stopping_on_signals() as held:
+            warm_up()
+        if held.requested:
+            raise KeyboardInterrupt
+    # Only the report goes to stdout: anything a solver prints (Python or C) goes to stderr.
+    # Ctrl-C or SIGTERM during the solve is its time limit reached now (exit 130).
+    from cachetraj.heuristics.ils import work_limit
+
+    with (
+        solver_output_to_stderr(),
+        interrupt.stopping_on_signals() as stop,
+        work_limit(args.max_iterations),
+    ):
+        try:
+            result = solver(instance)
+        except InputError as error:  # e.g. too large for the method: name the file
+            if error.source is not None:
+                raise
+            raise InputError(error.problem, source=str(args.path), field=error.field) from None
+    if stop.requested:
+        result = result.interrupted()
 
     if args.json:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
@@ -195,7 +256,28 @@ def run_solve(args: argparse.Namespace) -> int:
         export_mission(
             path, instance, result, altitude_m=altitude, catalogue=catalogue, force=args.force
         )
-    return 0
+    return INTERRUPTED if stop.requested else 0
+
+
+@contextlib.contextmanager
+def solver_output_to_stderr():
+    """Send what is printed within the block to stderr: Python's ``print`` and, by file
+    descriptor, C libraries' output (SCIP, HiGHS), so stdout holds only the report."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except OSError:
+        saved = None
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        if saved is not None:
+            os.dup2(saved, 1)
+            os.close(saved)
 
 
 def _load(path: Path) -> tuple[Any, Any, str, float]:
@@ -207,6 +289,8 @@ def _load(path: Path) -> tuple[Any, Any, str, float]:
     from cachetraj.io import load_scenario, read_instance
     from cachetraj.mission import DEFAULT_ALTITUDE_M
 
+    if path.is_dir():
+        raise InputError("is a directory, not a file", source=str(path))
     if path.suffix.lower() == ".toml":
         scenario = load_scenario(path)
         uav = scenario.uav
@@ -214,10 +298,16 @@ def _load(path: Path) -> tuple[Any, Any, str, float]:
     return read_instance(path), None, "", DEFAULT_ALTITUDE_M
 
 
+#: Methods whose stopping rule is a proof or the time limit (never an iteration budget).
+PROVING = ("exact", "highs-loop", "brute-force")
+
+
 def _solver(args: argparse.Namespace, catalogue: Any):
     """The solve to run, with the method, its options and the engine checked before any work
     starts (by the same registries as the Python API and the sweeps)."""
     options = {} if args.engine is None else {"engine": args.engine}
+    if args.max_iterations is not None and args.method not in PROVING:
+        args.time_limit = None  # the iteration budget is the stopping rule
     if catalogue is not None:
         from cachetraj.caching.methods import CACHING_METHODS, ENGINES
 
@@ -303,9 +393,11 @@ def run_check(args: argparse.Namespace) -> int:
     from cachetraj.check import check
     from cachetraj.errors import TourError
 
-    instance, _, unit, _ = _load(args.path)
+    instance, catalogue, unit, _ = _load(args.path)
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))
+    # a caching scenario's reward depends on the cache: the tour alone gives its demand
+    what = "score" if catalogue is None else "demand (the reward depends on the cache)"
     tokens = args.tour.replace(",", " ").split() if args.tour is not None else _csv_ids(args.csv)
     # Ids typed or read as text: match them to the instance's ids (ints for benchmarks).
     by_text = {str(location): location for location in instance.ids}
@@ -317,7 +409,7 @@ def run_check(args: argparse.Namespace) -> int:
         return 1
     print(
         f"feasible: {len(set(tour))} locations, length {checked.length:.6g} of "
-        f"{instance.budget:.6g}{unit}, score {checked.score:.6g}"
+        f"{instance.budget:.6g}{unit}, {what} {checked.score:.6g}"
     )
     return 0
 

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from cachetraj.distances import MatrixTooLarge
 from cachetraj.instance import Instance
+from cachetraj.interrupt import stopping_on_signals
 from cachetraj.registry import Registry
 from cachetraj.result import Result
 
@@ -57,10 +59,19 @@ def solve(
     ------
     InputError
         For an unknown method or an option the method does not take (with a spelling hint).
+
+    Ctrl-C or SIGTERM during the solve (in the main thread) ends it as its time limit would,
+    now: the result is the best tour so far, with status ``interrupted``
+    (:mod:`cachetraj.interrupt`).
     """
     if not isinstance(instance, Instance) and hasattr(instance, "component_data_objects"):
         return _solve_pyomo_model(instance, method, time_limit=time_limit, seed=seed, **options)
-    return METHODS.call(method, instance, time_limit=time_limit, seed=seed, **options)
+    with stopping_on_signals() as stop:
+        try:
+            result = METHODS.call(method, instance, time_limit=time_limit, seed=seed, **options)
+        except MatrixTooLarge as error:
+            raise MatrixTooLarge(f"method {method!r} cannot solve it: {error}") from None
+    return result.interrupted() if stop.requested else result
 
 
 def _solve_pyomo_model(model, method: str, **options: Any) -> Result:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -10,8 +11,8 @@ import numpy as np
 
 from cachetraj.instance import Instance
 
-Status = Literal["optimal", "feasible", "time_limit", "infeasible"]
-STATUSES: tuple[str, ...] = ("optimal", "feasible", "time_limit", "infeasible")
+Status = Literal["optimal", "feasible", "time_limit", "interrupted", "infeasible"]
+STATUSES: tuple[str, ...] = ("optimal", "feasible", "time_limit", "interrupted", "infeasible")
 
 #: Columns of :meth:`Result.to_row`: a sweep's results file holds them after the run's key
 #: and parameters (``method`` among those).
@@ -38,7 +39,8 @@ class Result:
         Name of the method that produced it (``"greedy"``, ``"exact"``, ...).
     status
         ``optimal`` (proven), ``feasible`` (a tour, no proof sought), ``time_limit`` (stopped
-        by the time limit: best tour so far, with ``bound``) or ``infeasible`` (no tour fits).
+        by the time limit: best tour so far, with ``bound``), ``interrupted`` (stopped by
+        Ctrl-C or SIGTERM, as by a time limit reached then) or ``infeasible`` (no tour fits).
     tour
         Location ids from start to end (a closed tour repeats the start); empty if infeasible.
     score
@@ -86,6 +88,13 @@ class Result:
         """Number of distinct locations on the tour, start and end included."""
         return len(set(self.tour))
 
+    def interrupted(self) -> Result:
+        """This result stopped by an interrupt: status ``interrupted`` unless it is proven
+        (``optimal``) or ``infeasible`` (an interrupt changes neither)."""
+        if self.status in ("optimal", "infeasible", "interrupted"):
+            return self
+        return dataclasses.replace(self, status="interrupted")
+
     @classmethod
     def from_indices(
         cls,
@@ -99,10 +108,11 @@ class Result:
     ) -> Result:
         """Result for a tour given as instance indices.
 
-        The length is summed along the tour; ``score`` defaults to the summed scores of its
+        A closed tour is put in :func:`canonical_direction`, so that equal answers print
+        equal. The length is summed along the tour; ``score`` defaults to the summed scores of its
         distinct locations (pass the method's own value, e.g. a caching reward, to override).
         """
-        tour = [int(k) for k in tour]
+        tour = canonical_direction(instance, [int(k) for k in tour])
         length = instance.tour_length(tour)
         if score is None:
             score = instance.tour_score(tour)
@@ -191,6 +201,21 @@ def results_frame(results: Iterable[Result]):
 
     rows = [{"method": r.method, **r.to_row(), "stats": dict(r.stats)} for r in results]
     return pd.DataFrame(rows, columns=["method", *ROW_COLUMNS, "stats"])
+
+
+def canonical_direction(instance: Instance, tour: list[int]) -> list[int]:
+    """A closed tour run in the direction whose index sequence is lexicographically
+    smaller, if the other direction is as long (always, for symmetric times); a path as
+    it is (its direction is fixed)."""
+    if len(tour) < 4 or tour[0] != tour[-1]:
+        return tour
+    backward = tour[::-1]
+    if backward >= tour:
+        return tour
+    there, back = instance.tour_length(tour), instance.tour_length(backward)
+    if abs(there - back) > 1e-9 * max(1.0, abs(there)):
+        return tour  # asymmetric times: the direction matters
+    return backward
 
 
 def _missing(value: Any) -> bool:

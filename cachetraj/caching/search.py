@@ -33,7 +33,7 @@ from cachetraj.caching.large import is_large, large_alternating
 from cachetraj.caching.model import check_alignment
 from cachetraj.caching.planning import cache_for_tour, caching_result, popular_cache
 from cachetraj.heuristics.greedy import shortest_start
-from cachetraj.heuristics.ils import warm_up
+from cachetraj.heuristics.ils import warm_up, work_budget
 from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import Instance
@@ -77,7 +77,9 @@ def joint(
     tour_iterations
         Iterations of the local search per tour re-plan.
     max_rounds
-        Rounds of perturbation (``None``: until the time limit).
+        Rounds of perturbation (``None``: until the time limit, or as many as the enclosing
+        :func:`cachetraj.heuristics.ils.work_limit` allows, which then replaces the time
+        limit).
 
     Returns
     -------
@@ -93,6 +95,9 @@ def joint(
     load_s = warm_up()
     began = time.perf_counter()
     check_alignment(instance, catalogue)
+    if max_rounds is None and work_budget() is not None:
+        # a work limit: rounds instead of wall time, so the pair depends on the seed alone
+        max_rounds, time_limit = work_budget(), None
     if time_limit is None and max_rounds is None:
         time_limit = DEFAULT_TIME_LIMIT
     deadline = np.inf if time_limit is None else began + time_limit

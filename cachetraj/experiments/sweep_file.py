@@ -24,7 +24,10 @@ location but the start and the end;
 ``capacity`` the cache capacity; ``files``, ``exponent`` and ``locality`` the Zipf catalogue's
 settings (a Zipf ``[caching]`` table is needed); ``n`` the generator's number of locations;
 ``seed`` seeds every generated part (the generator's locations, the Zipf catalogue) and the
-solve; ``method``, ``engine`` and ``time_limit`` choose and limit the solve (methods and
+solve; ``max_iterations`` runs the heuristics that many rounds instead of until a time
+limit (the rows then depend on the seed alone, not on the machine or the number of workers;
+the exact methods keep ``time_limit``); ``method``, ``engine`` and ``time_limit`` choose and
+limit the solve (methods and
 engines are checked by the registries the CLI and the Python API use: UTD ones, or the
 caching ones for a caching base). ``engine`` only applies to the ``exact`` method: runs
 that differ in it alone are one run for the others.
@@ -85,7 +88,21 @@ PARAMETERS: dict[str, Parameter] = {
     "method": Parameter(lambda v: isinstance(v, str), "a method name"),
     "engine": Parameter(lambda v: isinstance(v, str), "an exact engine name"),
     "time_limit": Parameter(lambda v: _number(v) and v > 0, "a positive number of seconds"),
+    "max_iterations": Parameter(lambda v: _integer(v) and v >= 1, "a positive integer"),
 }
+
+#: Columns after the results: how the run stopped (``iterations``: under ``max_iterations``,
+#: the same row on any machine; ``time``: a time limit or the method's own end), the
+#: search's iterations, and the seed (when it is not a grid parameter).
+RUN_COLUMNS = ("stopping", "iterations")
+
+#: Methods whose stopping rule is a proof or the time limit (never an iteration budget).
+PROVING = ("exact", "highs-loop", "brute-force")
+
+
+def stopping_rule(params: Mapping[str, Any]) -> str:
+    """``iterations`` if the run's heuristics stop after ``max_iterations``, else ``time``."""
+    return "iterations" if params.get("max_iterations") is not None else "time"
 
 
 @dataclass(frozen=True)
@@ -130,7 +147,13 @@ class Sweep:
     @property
     def columns(self) -> list[str]:
         """Columns of the results file."""
-        return ["key", *self.parameters, *RESULT_COLUMNS]
+        seed = [] if "seed" in self.parameters else ["seed"]
+        return ["key", *self.parameters, *RESULT_COLUMNS, *RUN_COLUMNS, *seed]
+
+    @property
+    def stopping_rules(self) -> set[str]:
+        """The stopping rules of the runs (:func:`stopping_rule`)."""
+        return {stopping_rule(run["params"]) for run in self.runs}
 
     @property
     def keys(self) -> set[str]:
@@ -162,9 +185,13 @@ def load_sweep(path: str | Path) -> Sweep:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError("no such sweep file", source=source) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, not a file", source=source) from None
     except OSError as error:
         raise InputError(f"cannot read: {error.strerror}", source=source) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+    except UnicodeDecodeError as error:
+        raise InputError(f"not a UTF-8 text file (byte {error.start})", source=source) from None
+    except tomllib.TOMLDecodeError as error:
         raise InputError(f"not valid TOML: {error}", source=source) from None
     return sweep_from_dict(data, base_dir=path.parent, source=source)
 
@@ -236,8 +263,21 @@ def _validate_base(data: Mapping[str, Any], base_dir: Path, source: str) -> dict
     except InputError as error:
         raise InputError(str(error), source=source, field="scenario/generator") from None
     except TypeError as error:
+        if "generator" in base:
+            _check_generator_keys(base["generator"], source)
         raise InputError(str(error), source=source, field="generator") from None
     return base
+
+
+def _check_generator_keys(generator: Mapping[str, Any], source: str) -> None:
+    """Refuse a key the paper generator does not take (with the closest one)."""
+    import inspect
+
+    from cachetraj.generate import paper_instance
+
+    parameters = inspect.signature(paper_instance).parameters
+    allowed = ("model", "budget_min", *(name for name in parameters if name != "budget_min"))
+    check_keys(generator, allowed, source=source, prefix="generator.")
 
 
 def _validate_values(key: str, values: Any, source: str) -> list[Any]:

@@ -24,6 +24,7 @@ from cachetraj.heuristics.neighbours import Neighbours, nearest_neighbours
 from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import EPS, TourData
 from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.interrupt import clock
 from cachetraj.result import Result
 
 #: Neighbours per location.
@@ -51,7 +52,16 @@ def large_heuristic(
     pair = _pair_times(instance)
     if pair(instance.start, instance.end) > instance.budget + BUDGET_TOL:
         return Result.infeasible("heuristic", runtime_s=time.perf_counter() - began)
-    neighbours = nearest_neighbours(instance, NEIGHBOURS)
+    neighbours = nearest_neighbours(instance, NEIGHBOURS, deadline)
+    if neighbours is None:  # out of time before the candidate lists were done
+        return Result.from_indices(
+            instance,
+            [instance.start, instance.end],
+            method="heuristic",
+            status="feasible",
+            runtime_s=time.perf_counter() - began,
+            stats={"rounds": 0, "neighbours": 0, "pool": 0, "iterations": 0},
+        )
     tour = _Tour(instance, neighbours)
     start, end = instance.start, instance.end
     first = np.concatenate(
@@ -62,19 +72,19 @@ def large_heuristic(
             neighbours.reverse(end),
         )
     )
-    tour.fill(tour.unvisited(np.unique(first)), via=start)
+    tour.fill(tour.unvisited(np.unique(first)), via=start, deadline=deadline)
     rounds = 0
     while max_iterations is None or rounds < max_iterations:
-        if time.perf_counter() >= deadline:
+        if clock() >= deadline:
             break
         rounds += 1
         tour.load(shorten(instance, neighbours, tour.sequence(), deadline))
-        if not tour.fill(tour.unvisited(tour.near_tour())):
+        if not tour.fill(tour.unvisited(tour.near_tour()), deadline=deadline):
             break  # the budget shortening freed takes no one
     t = tour.sequence()
     polished = 0
     pool = _pool(tour, POOL_LIMIT)
-    if time.perf_counter() < deadline:
+    if clock() < deadline:
         if len(pool):
             t, polished = _polish(instance, pool, t, deadline, seed, max_iterations)
         else:
@@ -152,7 +162,7 @@ def _polish_stretches(
     rng = np.random.default_rng(seed)
     t = tour.sequence()
     first, passes, iterations = 0, 0, 0
-    while time.perf_counter() < deadline:
+    while clock() < deadline:
         if first >= len(t) - 2:  # round the tour: next pass, shifted by half a window
             passes += 1
             if max_iterations is not None:
@@ -257,16 +267,23 @@ class _Tour:
         nodes = np.asarray(nodes, dtype=np.int64)
         return nodes[~self.on[nodes] & (self.scores[nodes] > 0)]
 
-    def fill(self, candidates: np.ndarray, via: int | None = None) -> bool:
+    def fill(
+        self, candidates: np.ndarray, via: int | None = None, deadline: float = np.inf
+    ) -> bool:
         """Ratio insertion from a heap, starting with ``candidates``; whether any went in.
 
         Each candidate is priced at the hops next to its tour neighbours and, if given, next
-        to the tour location ``via``.
+        to the tour location ``via``. Stops at ``deadline`` (every step keeps the tour
+        within the budget).
         """
         heap: list[tuple] = []
         self._push(heap, candidates, via)
         inserted = False
+        steps = 0
         while heap:
+            steps += 1
+            if steps % 64 == 0 and clock() >= deadline:
+                break
             _, _, u, version, a, b, cost = heapq.heappop(heap)
             if self.on[u] or version != self.version[u]:
                 continue
@@ -346,7 +363,7 @@ def shorten(
     metric = instance.metric
     near, near_time = neighbours.near, neighbours.time
     t = t.copy()
-    while time.perf_counter() < deadline:
+    while clock() < deadline:
         m = len(t) - 1  # hops
         if m < 3:
             return t

@@ -27,6 +27,7 @@ import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 from pyomo.contrib.appsi.solvers import Highs
 
+from cachetraj import interrupt
 from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.instance import Instance
 from cachetraj.models.utd import (
@@ -117,6 +118,15 @@ def solve_highs_loop(
     first = greedy_tour(instance)  # None only if no tour fits at all
     if first is None:
         return Result.infeasible(METHOD, runtime_s=time.perf_counter() - began)
+    if interrupt.requested():  # stopped already: the greedy tour, every reachable score
+        return Result.from_indices(
+            instance,
+            first,
+            method=METHOD,
+            status="time_limit",
+            bound=float(instance.scores[reachable(instance)].sum()),
+            runtime_s=time.perf_counter() - began,
+        )
     model = build_utd_model(instance)
     build_s = time.perf_counter() - began
     outcome = solve_model_by_cuts(
@@ -282,6 +292,8 @@ def solve_model_by_cuts(
         return finish("optimal" if best.tour is not None else "infeasible")
     if met():  # the start tour visits every location in reach
         return finish("optimal")
+    if interrupt.requested():  # stopped already: no HiGHS to set up
+        return finish("time_limit")
 
     solver = _persistent_highs(
         model, seed=seed, mip_gap=mip_gap, warm_start=warm_start, log=verbose
@@ -294,6 +306,8 @@ def solve_model_by_cuts(
     while True:
         if met():  # a tour met the bound: no round is needed to prove it
             return finish("optimal")
+        if interrupt.requested():
+            return finish("time_limit")
         if deadline is not None:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
@@ -312,6 +326,8 @@ def solve_model_by_cuts(
         condition = results.termination_condition
         if condition == TerminationCondition.infeasible:
             return finish("infeasible")
+        if condition == TerminationCondition.interrupted:  # cachetraj.interrupt: time is up
+            condition = TerminationCondition.maxTimeLimit
         if condition not in (TerminationCondition.optimal, TerminationCondition.maxTimeLimit):
             raise RuntimeError(f"HiGHS stopped with {condition} in round {stats['rounds']}")
         if results.best_objective_bound is not None:
@@ -395,7 +411,16 @@ def _persistent_highs(
     ):
         setattr(solver.update_config, flag, False)
     solver.set_instance(model)
+    # a stop request (Ctrl-C, cachetraj.interrupt) ends HiGHS's solve as a time limit would
+    highs = solver._solver_model
+    for event in (highs.cbSimplexInterrupt, highs.cbIpmInterrupt, highs.cbMipInterrupt):
+        event.subscribe(_stop_if_requested)
     return solver
+
+
+def _stop_if_requested(event) -> None:
+    if interrupt.requested():
+        event.interrupt()
 
 
 def _set_start(
@@ -449,7 +474,7 @@ def _root_cuts(
     variables = [model.x[a] for a in arcs] + [model.y[i] for i in optional]
     stats["root_rounds"] = stats["root_cuts"] = 0
     tick = time.perf_counter()
-    while deadline is None or time.perf_counter() < deadline:
+    while (deadline is None or time.perf_counter() < deadline) and not interrupt.requested():
         if deadline is not None:
             solver.config.time_limit = deadline - time.perf_counter()
         results = solver.solve(model)
