@@ -117,6 +117,10 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
 
+    from cachetraj.cli_fleet import is_fleet_file, run_fleet_solve
+
+    if is_fleet_file(args.path):  # a Team Orienteering file: its whole fleet is solved
+        return run_fleet_solve(args)
     instance, catalogue, unit = _load(args.path)
     if args.budget is not None:
         instance = instance.with_budget(_budget(args.budget))

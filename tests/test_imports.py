@@ -1,5 +1,5 @@
-"""Imports flow one way: data -> models -> heuristics -> solvers -> methods -> caching -> io ->
-experiments -> CLI, with no cycle.
+"""Imports flow one way: data -> models -> heuristics -> solvers -> methods -> caching ->
+fleet -> io -> experiments -> CLI, with no cycle.
 
 Every module under ``cachetraj/`` is parsed with :mod:`ast`; every import it makes, at module
 level or inside a function, is an edge. Importing ``a.b.c`` also runs the package ``a.b``
@@ -41,9 +41,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("solvers", ("solvers",)),
     ("methods", ("methods",)),
     ("caching", ("caching",)),
+    ("fleet", ("fleet",)),
     ("io", ("io",)),
     ("experiments", ("experiments",)),
-    ("cli", ("cli", "cli_experiments")),
+    ("cli", ("cli", "cli_experiments", "cli_fleet")),
 ]
 
 

@@ -9,9 +9,14 @@ from cachetraj.instance import Instance
 from cachetraj.io.kul import read_kul
 from cachetraj.io.oplib import read_oplib, read_oplib_tour
 from cachetraj.io.scenario import Scenario, load_scenario
+from cachetraj.io.top import is_top, read_top
 
 #: file suffix -> what it holds, for messages
-FORMATS = {".toml": "scenario", ".oplib": "OPLib instance", ".txt": "KU Leuven OP instance"}
+FORMATS = {
+    ".toml": "scenario",
+    ".oplib": "OPLib instance",
+    ".txt": "KU Leuven OP or Chao TOP instance",
+}
 
 
 def read_instance(path: str | Path) -> Instance:
@@ -26,6 +31,15 @@ def read_instance(path: str | Path) -> Instance:
     if suffix == ".oplib":
         return read_oplib(path)
     if suffix == ".txt":
+        if is_top(path):
+            instance, fleet = read_top(path)
+            if fleet.size > 1:
+                raise InputError(
+                    f"a Team Orienteering instance with {fleet.size} paths; read it with "
+                    "cachetraj.io.read_top (the CLI solves it for the whole fleet)",
+                    source=str(path),
+                )
+            return instance
         return read_kul(path)
     known = ", ".join(f"{ext} ({what})" for ext, what in FORMATS.items())
     raise InputError(
@@ -35,10 +49,12 @@ def read_instance(path: str | Path) -> Instance:
 
 __all__ = [
     "FORMATS",
+    "is_top",
     "Scenario",
     "load_scenario",
     "read_instance",
     "read_kul",
     "read_oplib",
     "read_oplib_tour",
+    "read_top",
 ]

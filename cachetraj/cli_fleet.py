@@ -1,0 +1,61 @@
+"""``cachetraj solve`` on a fleet: a Team Orienteering file (Chao's format) is solved for its
+``m`` UAVs by the fleet methods (:mod:`cachetraj.fleet.solve`), not by the single-UAV ones."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from cachetraj.errors import InputError
+
+
+def is_fleet_file(path: Path) -> bool:
+    """Whether ``path`` is a fleet problem the fleet methods solve (a TOP ``.txt`` file)."""
+    from cachetraj.io.top import is_top
+
+    return path.suffix.lower() == ".txt" and is_top(path)
+
+
+def run_fleet_solve(args: argparse.Namespace) -> int:
+    """Solve a TOP file with ``--method`` (exact, heuristic, brute-force) and report it."""
+    from cachetraj.fleet.fleet import Fleet
+    from cachetraj.fleet.solve import FLEET_METHODS, solve_fleet
+    from cachetraj.io.top import read_top
+
+    for option in ("csv", "plot"):
+        if getattr(args, option, None) is not None:
+            raise InputError("not available for a fleet (TOP) instance yet", field=f"--{option}")
+    instance, fleet = read_top(args.path)
+    if args.budget is not None:
+        if not (math.isfinite(args.budget) and args.budget >= 0):
+            raise InputError(
+                f"must be a non-negative number, got {args.budget:g}", field="--budget"
+            )
+        instance = instance.with_budget(args.budget)
+        fleet = Fleet.identical(instance, fleet.size)
+    FLEET_METHODS.check(args.method, field="--method")
+    options = {} if args.engine is None else {"engine": args.engine}
+    FLEET_METHODS.check_options(args.method, options, field="--engine")
+    result = solve_fleet(
+        instance, fleet, args.method, time_limit=args.time_limit, seed=args.seed, **options
+    )
+    if args.json:
+        record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
+        print(json.dumps(_finite(record), allow_nan=False))
+    else:
+        print(f"{instance.name}: {fleet.size} UAVs, budget {instance.budget:g} each")
+        print(result.summary(fleet))
+    return 0
+
+
+def _finite(value):
+    """``value`` with non-finite floats (JSON has none) replaced by ``None``."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(item) for item in value]
+    return value
