@@ -1,0 +1,275 @@
+"""Fleets on Chao's Team Orienteering instances: the exact engine, the fleet heuristic, PyVRP.
+
+Sub-commands (each writes CSV under ``benchmarks/results/``, appending one row per instance as
+it finishes, so an interrupted run keeps what it did and a re-run skips what is there):
+
+    python benchmarks/bench_fleet.py exact --sets 2 1 3 --cap 60        # fleet_exact.csv
+    python benchmarks/bench_fleet.py optima                             # top_optima.csv
+    python benchmarks/bench_fleet.py heuristic --sets 1 2 3 --time 2 --pyvrp
+
+``exact``: :func:`cachetraj.fleet.exact.solve_fleet_exact` with a cap per instance (the
+fleet heuristic's start included in it; the compiled code is loaded before the clock starts).
+``optima``: the proven values of ``fleet_exact*.csv`` as ``top_optima.csv`` (instance, value,
+proof time), the project's own reference values. ``heuristic``: the fleet heuristic and, with
+``--pyvrp``, PyVRP (several vehicles, optional clients with prizes, max duration; the setup of
+``../shared/PEERS.md``) with the same time on each instance, side by side in one run; gaps to
+the proven optimum, or to the best value found where none is proven (column ``reference``).
+Timings come from a machine shared with other jobs: they are indicative.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cachetraj.fleet import check_fleet, check_fleet_result
+from cachetraj.io import read_top
+
+TOP = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "top"
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def instances(sets: list[int]) -> list[Path]:
+    def key(path: Path):
+        _, m, letter = path.name.removesuffix(".txt").split(".")
+        return int(m), letter
+
+    return [p for s in sets for p in sorted(TOP.glob(f"p{s}.*.txt"), key=key)]
+
+
+def _done(path: Path) -> set[str]:
+    if not path.exists():
+        return set()
+    with path.open() as handle:
+        return {row["instance"] for row in csv.DictReader(handle)}
+
+
+def _append(path: Path, row: dict) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(row))
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def run_exact(args) -> None:
+    from cachetraj.fleet.exact import solve_fleet_exact
+    from cachetraj.heuristics.ils import warm_up
+
+    warm_up()
+    out = RESULTS / args.out
+    done = _done(out)
+    for path in instances(args.sets):
+        name = path.name.removesuffix(".txt")
+        if name in done:
+            continue
+        instance, fleet = read_top(path)
+        began = time.perf_counter()
+        result = solve_fleet_exact(instance, fleet, time_limit=args.cap, seed=args.seed)
+        elapsed = time.perf_counter() - began
+        check_fleet_result(instance, fleet, result)
+        row = {
+            "instance": name,
+            "set": name.split(".")[0],
+            "n": instance.n,
+            "m": fleet.size,
+            "tmax": instance.budget,
+            "status": result.status,
+            "score": result.score,
+            "bound": result.bound,
+            "gap": result.gap,
+            "time_s": round(elapsed, 3),
+            "nodes": result.stats.get("nodes", 0),
+            "trivial": result.stats.get("trivial", False),
+            "cap_s": args.cap,
+        }
+        _append(out, row)
+        print(
+            f"{name:10s} {result.status:10s} {result.score:7g} bound {result.bound:9.2f} "
+            f"{elapsed:6.1f} s nodes {row['nodes']}",
+            flush=True,
+        )
+
+
+def read_rows(pattern: str) -> list[dict]:
+    rows = []
+    for path in sorted(RESULTS.glob(pattern)):
+        with path.open() as handle:
+            rows.extend(csv.DictReader(handle))
+    return rows
+
+
+def run_optima(args) -> None:
+    best: dict[str, dict] = {}
+    for row in read_rows("fleet_exact*.csv"):
+        if row["status"] != "optimal":
+            continue
+        old = best.get(row["instance"])
+        if old is None or float(row["time_s"]) < float(old["time_s"]):
+            best[row["instance"]] = row
+    out = RESULTS / "top_optima.csv"
+    with out.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["instance", "value", "proof_time_s", "cap_s"])
+        for name in sorted(best, key=_order):
+            row = best[name]
+            writer.writerow([name, f"{float(row['score']):g}", row["time_s"], row["cap_s"]])
+    print(f"{len(best)} proven optima -> {out}")
+    summarise_exact()
+
+
+def _order(name: str):
+    s, m, letter = name.split(".")
+    return int(s[1:]), int(m), letter
+
+
+def summarise_exact() -> None:
+    rows = read_rows("fleet_exact*.csv")
+    by_set: dict[str, list[dict]] = {}
+    for row in rows:
+        by_set.setdefault(row["set"], []).append(row)
+    print("| set | instances run | proven | mean time (s) | max time (s) | mean gap unproven |")
+    print("|---|---|---|---|---|---|")
+    for name in sorted(by_set, key=lambda s: int(s[1:])):
+        group = by_set[name]
+        proven = [r for r in group if r["status"] == "optimal"]
+        times = [float(r["time_s"]) for r in proven]
+        gaps = [float(r["gap"]) for r in group if r["status"] != "optimal" and r["gap"]]
+        print(
+            f"| {name} | {len(group)} | {len(proven)} | "
+            f"{np.mean(times) if times else math.nan:.1f} | {max(times, default=math.nan):.1f} | "
+            f"{np.mean(gaps) if gaps else 0:.2%} |"
+        )
+
+
+# -- heuristics ------------------------------------------------------------------------------
+def pyvrp_top(instance, fleet, seconds: float, seed: int = 0):
+    """PyVRP on a TOP instance, set up as PEERS.md says; tours as instance indices."""
+    from pyvrp import Model
+    from pyvrp.stop import MaxRuntime
+
+    distance_scale, prize_scale = 1e4, 1e6
+    start, end = instance.start, instance.end
+    times = instance.times
+    model = Model()
+    depot = model.add_depot(x=0, y=0)
+    customers = [int(i) for i in instance.customers]
+    clients = [
+        model.add_client(
+            x=0, y=0, delivery=0, prize=int(round(instance.scores[i] * prize_scale)), required=False
+        )
+        for i in customers
+    ]
+    model.add_vehicle_type(
+        num_available=fleet.size, max_distance=int(math.floor(instance.budget * distance_scale))
+    )
+    nodes = [depot, *clients]
+    index = [None, *customers]
+    for a, u in enumerate(nodes):
+        for b, v in enumerate(nodes):
+            if a == b:
+                continue
+            i = start if index[a] is None else index[a]
+            j = end if index[b] is None else index[b]
+            model.add_edge(u, v, distance=int(math.ceil(times[i, j] * distance_scale)))
+    result = model.solve(stop=MaxRuntime(seconds), seed=seed, display=False)
+    tours = []
+    for route in result.best.routes():
+        tours.append([start, *(customers[c - 1] for c in route.visits()), end])
+    tours += [[start, end]] * (fleet.size - len(tours))
+    return tours
+
+
+def run_heuristic(args) -> None:
+    from cachetraj.fleet.search import fleet_heuristic
+    from cachetraj.heuristics.ils import warm_up
+
+    warm_up()
+    optima = {}
+    optima_path = RESULTS / "top_optima.csv"
+    if optima_path.exists():
+        with optima_path.open() as handle:
+            optima = {row["instance"]: float(row["value"]) for row in csv.DictReader(handle)}
+    out = RESULTS / args.out
+    done = _done(out)
+    for path in instances(args.sets):
+        name = path.name.removesuffix(".txt")
+        if name in done:
+            continue
+        instance, fleet = read_top(path)
+        row = {"instance": name, "set": name.split(".")[0], "m": fleet.size}
+        began = time.perf_counter()
+        ours = fleet_heuristic(instance, fleet, time_limit=args.time, seed=args.seed)
+        row["ours_time_s"] = round(time.perf_counter() - began, 3)
+        check_fleet_result(instance, fleet, ours)
+        row["ours"] = ours.score
+        values = [ours.score]
+        if args.pyvrp:
+            began = time.perf_counter()
+            tours = pyvrp_top(instance, fleet, args.time, seed=args.seed)
+            row["pyvrp_time_s"] = round(time.perf_counter() - began, 3)
+            row["pyvrp"] = check_fleet(instance, fleet, [instance.ids_of(t) for t in tours]).score
+            values.append(row["pyvrp"])
+        proven = name in optima
+        row["reference"] = optima[name] if proven else max(values)
+        row["reference_is"] = "optimum" if proven else "best found"
+        for key in ("ours", "pyvrp"):
+            if key in row:
+                ref = row["reference"]
+                row[f"{key}_gap"] = 0.0 if ref <= 0 else max(0.0, (ref - row[key]) / ref)
+        _append(out, row)
+        print(
+            name,
+            {k: v for k, v in row.items() if k.endswith(("gap", "ours", "pyvrp"))},
+            flush=True,
+        )
+
+
+def summarise_heuristic(args) -> None:
+    rows = read_rows(args.out)
+    by_set: dict[str, list[dict]] = {}
+    for row in rows:
+        by_set.setdefault(row["set"], []).append(row)
+    print("| set | instances | ours mean gap | ours max gap | PyVRP mean gap | PyVRP max gap |")
+    print("|---|---|---|---|---|---|")
+    for name in sorted(by_set, key=lambda s: int(s[1:])):
+        group = by_set[name]
+        cells = []
+        for key in ("ours_gap", "pyvrp_gap"):
+            values = [float(r[key]) for r in group if r.get(key)]
+            cells += [f"{np.mean(values):.3%}", f"{max(values):.3%}"] if values else ["-", "-"]
+        print(f"| {name} | {len(group)} | " + " | ".join(cells) + " |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    exact = sub.add_parser("exact")
+    exact.add_argument("--sets", type=int, nargs="+", default=[2, 1, 3])
+    exact.add_argument("--cap", type=float, default=60.0)
+    exact.add_argument("--seed", type=int, default=0)
+    exact.add_argument("--out", default="fleet_exact.csv")
+    exact.set_defaults(run=run_exact)
+    sub.add_parser("optima").set_defaults(run=run_optima)
+    heuristic = sub.add_parser("heuristic")
+    heuristic.add_argument("--sets", type=int, nargs="+", default=[1, 2, 3])
+    heuristic.add_argument("--time", type=float, default=2.0)
+    heuristic.add_argument("--seed", type=int, default=0)
+    heuristic.add_argument("--pyvrp", action="store_true")
+    heuristic.add_argument("--out", default="fleet_heuristic.csv")
+    heuristic.set_defaults(run=run_heuristic)
+    summary = sub.add_parser("summary")
+    summary.add_argument("--out", default="fleet_heuristic.csv")
+    summary.set_defaults(run=summarise_heuristic)
+    args = parser.parse_args()
+    args.run(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,248 @@
+"""Exact fleet solve: the fleet model (:mod:`.model`) by SCIP branch-and-cut, one subtour
+handler per UAV.
+
+The model is translated generically (:mod:`cachetraj.solvers.translate`); each UAV's block gets
+its own :class:`~cachetraj.solvers.branch_and_cut.SubtourHandler` (the single-UAV handler,
+unchanged, on that block's ``x`` and ``y``), so subtours are separated per UAV at integer and
+fractional points. SCIP's parameters are the single-UAV engine's; the fleet heuristic's tours
+seed SCIP as its first incumbent (ordered to obey the symmetry rule).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pyomo.environ as pyo
+
+from cachetraj.fleet.fleet import Fleet
+from cachetraj.fleet.model import build_fleet_model, tours_from_model
+from cachetraj.fleet.result import FleetResult
+from cachetraj.instance import Instance
+from cachetraj.solvers.branch_and_cut import (
+    SubtourHandler,
+    _plain_bound,
+    _set_parameters,
+    add_two_cycle_cuts,
+)
+from cachetraj.solvers.outcome import proven
+from cachetraj.solvers.translate import translate
+
+METHOD = "fleet-exact/scip"
+
+
+def solve_fleet_exact(
+    instance: Instance,
+    fleet: Fleet,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    incumbent: bool = True,
+    symmetry: str = "lowest",
+    incompatible: bool = True,
+    strengthen: bool = False,
+    fractional: bool = True,
+    tolerance: float = 0.05,
+    flow_depth: int | None = 0,
+    restart: bool = True,
+    verbose: bool = False,
+) -> FleetResult:
+    """Optimal fleet tours by branch-and-cut (or the best found and SCIP's bound in time).
+
+    Parameters
+    ----------
+    instance, fleet
+        The instance and its UAVs.
+    time_limit
+        Wall-clock seconds for the whole solve, heuristic start included (``None``: none).
+    seed
+        Seed of SCIP and of the start heuristic.
+    incumbent
+        Seed SCIP with the fleet heuristic's tours (a tenth of the time, at most 2 s).
+    symmetry
+        Rule ordering interchangeable UAVs: ``lowest`` (by lowest-index visited location,
+        the default: on p1.3.m and p1.4.p it took 145 and 21 nodes against 351 and 263),
+        ``score`` (collected scores non-increasing) or ``none``.
+    incompatible
+        Add the pairwise incompatibility rows of :func:`.model.incompatible_pairs`.
+    strengthen
+        Add the 2-cycle cuts of each UAV
+        (:func:`~cachetraj.solvers.branch_and_cut.add_two_cycle_cuts`).
+    fractional, tolerance, flow_depth, restart, verbose
+        As for :func:`cachetraj.solvers.branch_and_cut.solve_model`.
+
+    Returns
+    -------
+    FleetResult
+        ``optimal`` (bound = score), ``time_limit`` (best tours, SCIP's bound) or
+        ``infeasible``; ``stats`` holds nodes, cuts, root bound and times.
+    """
+    began = time.perf_counter()
+
+    def elapsed() -> float:
+        return time.perf_counter() - began
+
+    stats: dict[str, Any] = {}
+    start_tours = None
+    if incumbent:
+        from cachetraj.fleet.search import fleet_heuristic
+
+        budget = 2.0 if time_limit is None else min(2.0, 0.1 * time_limit)
+        found = fleet_heuristic(instance, fleet, time_limit=budget, seed=seed)
+        stats["incumbent_s"] = elapsed()
+        if found.status != "infeasible":
+            start_tours = [[instance.index(i) for i in tour] for tour in found.tours]
+            stats["incumbent_score"] = found.score
+    ceiling = _ceiling(instance, fleet)
+    stats["trivial"] = start_tours is not None and found.score >= ceiling - 1e-9
+    if stats["trivial"]:  # every location some UAV can reach is visited: nothing to prove
+        result = dataclasses.replace(found, method=METHOD, status="optimal", bound=found.score)
+        return dataclasses.replace(result, runtime_s=elapsed(), stats=stats)
+    model = build_fleet_model(instance, fleet, symmetry=symmetry, incompatible=incompatible)
+    translation = translate(model)
+    stats["model_s"] = elapsed()
+    if translation.infeasible:
+        return FleetResult.infeasible(METHOD, elapsed(), stats=stats)
+    scip = translation.scip
+    if not verbose:
+        scip.hideOutput()
+    stats["incompatible_rows"] = len(model.incompatible)
+    if strengthen:
+        stats["two_cycle_rows"] = sum(add_two_cycle_cuts(b, translation) for b in model.blocks)
+    handlers = []
+    for k, block in enumerate(model.blocks):
+        handler = SubtourHandler(
+            block, translation, fractional=fractional, tolerance=tolerance, flow_depth=flow_depth
+        )
+        scip.includeConshdlr(
+            handler,
+            f"subtours_uav{k}",
+            f"subtour elimination on UAV {k + 1}'s arc and visit variables",
+            sepapriority=1000,
+            enfopriority=-1,
+            chckpriority=-1,
+            sepafreq=1,
+            needscons=False,
+        )
+        for var in handler.visit_vars:
+            scip.chgVarBranchPriority(var, 10)
+        handlers.append(handler)
+    for i in model.optional:
+        var = translation.scip_var(model.z[i]) if model.z[i] in translation.variables else None
+        if var is not None:
+            scip.chgVarBranchPriority(var, 20)
+    remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
+    _set_parameters(scip, translation, remaining, seed, restart=restart)
+    if start_tours is not None:
+        _add_start(model, translation, _ordered(model, fleet, start_tours, symmetry))
+    scip.optimize()
+    for handler in handlers:
+        for key, value in handler.stats.items():
+            stats[key] = stats.get(key, 0) + value
+    stats.update(
+        nodes=scip.getNNodes(),
+        lp_iterations=scip.getNLPIterations(),
+        root_bound=_plain_bound(scip.getDualboundRoot(), translation),
+        scip_s=scip.getSolvingTime(),
+    )
+    status = scip.getStatus()
+    if status == "infeasible":
+        return FleetResult.infeasible(METHOD, elapsed(), stats=stats)
+    bound = _plain_bound(scip.getDualbound(), translation)
+    tours = start_tours
+    if scip.getNSols() > 0:
+        best = scip.getBestSol()
+        for var, scip_var in translation.variables.items():
+            value = scip.getSolVal(best, scip_var)
+            if var.is_integer() or var.is_binary():
+                value = round(value)
+            var.set_value(value, skip_validation=True)
+        tours = tours_from_model(model)
+    if tours is None:
+        tours = [[uav.start, uav.end] for uav in fleet.uavs]
+    fits = all(fleet.instance_of(instance, k).fits(t) for k, t in enumerate(tours))
+    if not fits and start_tours is not None:
+        stats["overrun_tours"] = tours
+        tours, status = start_tours, "feasible"
+    result = FleetResult.from_indices(
+        instance,
+        fleet,
+        tours,
+        method=METHOD,
+        status="optimal" if status == "optimal" else "time_limit",
+    )
+    if status == "feasible":
+        result = dataclasses.replace(result, status="feasible")
+    if result.status == "optimal":
+        bound = result.score
+    elif bound is None:
+        bound = ceiling
+    else:
+        bound = max(result.score, bound)
+        if proven(bound, result.score) and status == "optimal":
+            bound = result.score
+    return dataclasses.replace(result, bound=bound, runtime_s=elapsed(), stats=stats)
+
+
+def _ceiling(instance: Instance, fleet: Fleet) -> float:
+    """The score of every location some UAV can reach, the fleet's ends counted once."""
+    from cachetraj.models.utd import reachable
+
+    mask = np.zeros(instance.n, dtype=bool)
+    for k in range(fleet.size):
+        mask |= reachable(fleet.instance_of(instance, k))
+    mask[list(fleet.ends())] = True
+    return float(instance.scores[mask].sum())
+
+
+def _ordered(
+    model: pyo.ConcreteModel, fleet: Fleet, tours: Sequence[Sequence[int]], symmetry: str
+) -> list[list[int]]:
+    """The tours re-assigned within groups of interchangeable UAVs to obey the symmetry rule."""
+    scores = model.instance.scores
+    optional = set(model.optional)
+    tours = [list(t) for t in tours]
+    if symmetry == "none":
+        return tours
+
+    def key(tour):
+        inner = [i for i in tour if i in optional]
+        if symmetry == "score":
+            return -float(sum(scores[i] for i in inner))
+        return min(inner) if inner else len(scores)
+
+    for group in fleet.identical_groups():
+        ranked = sorted((tours[k] for k in group), key=key)
+        for k, tour in zip(group, ranked, strict=True):
+            tours[k] = tour
+    return tours
+
+
+def _add_start(model, translation, tours: Sequence[Sequence[int]]) -> None:
+    values = []
+    for block, tour in zip(model.blocks, tours, strict=True):
+        used = set(zip(tour, tour[1:], strict=False))
+        if not used <= set(block.A):
+            return  # a tour uses a pruned arc: it cannot be feasible, give SCIP nothing
+        visited = set(tour)
+        for arc in block.A:
+            var = translation.scip_var(block.x[arc])
+            if var is not None:
+                values.append((var, 1.0 if arc in used else 0.0))
+        for i in block.y:
+            var = translation.scip_var(block.y[i])
+            if var is not None:
+                values.append((var, 1.0 if i in visited else 0.0))
+    visited = {i for tour in tours for i in tour}
+    for i in model.optional:
+        if not model.z[i].fixed and model.z[i] in translation.variables:
+            values.append((translation.variables[model.z[i]], 1.0 if i in visited else 0.0))
+    scip = translation.scip
+    complete = len(values) == len(translation.variables)
+    solution = scip.createSol() if complete else scip.createPartialSol()
+    for var, value in values:
+        scip.setSolVal(solution, var, value)
+    scip.addSol(solution)
