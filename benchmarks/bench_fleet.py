@@ -158,21 +158,18 @@ def pyvrp_top(instance, fleet, seconds: float, seed: int = 0):
     start, end = instance.start, instance.end
     times = instance.times
     model = Model()
-    depot = model.add_depot(x=0, y=0)
     customers = [int(i) for i in instance.customers]
-    clients = [
-        model.add_client(
-            x=0, y=0, delivery=0, prize=int(round(instance.scores[i] * prize_scale)), required=False
-        )
-        for i in customers
-    ]
+    places = [model.add_location(x=0, y=0) for _ in range(len(customers) + 1)]
+    model.add_depot(places[0])
+    for place, i in zip(places[1:], customers, strict=True):
+        prize = int(round(instance.scores[i] * prize_scale))
+        model.add_client(place, prize=prize, required=False)
     model.add_vehicle_type(
         num_available=fleet.size, max_distance=int(math.floor(instance.budget * distance_scale))
     )
-    nodes = [depot, *clients]
     index = [None, *customers]
-    for a, u in enumerate(nodes):
-        for b, v in enumerate(nodes):
+    for a, u in enumerate(places):
+        for b, v in enumerate(places):
             if a == b:
                 continue
             i = start if index[a] is None else index[a]
@@ -181,7 +178,8 @@ def pyvrp_top(instance, fleet, seconds: float, seed: int = 0):
     result = model.solve(stop=MaxRuntime(seconds), seed=seed, display=False)
     tours = []
     for route in result.best.routes():
-        tours.append([start, *(customers[c - 1] for c in route.visits()), end])
+        visits = [activity.idx for activity in route if activity.is_client()]
+        tours.append([start, *(customers[c] for c in visits), end])
     tours += [[start, end]] * (fleet.size - len(tours))
     return tours
 

@@ -1,24 +1,156 @@
-"""The fleet heuristic: per-UAV iterated local search with the other tours' locations taken.
+"""The fleet heuristic: the compiled single-UAV iterated local search per tour, and moves
+between tours.
 
-Each UAV's tour is searched by the single-UAV ILS (:func:`cachetraj.heuristics.ils.heuristic`)
-on its own instance with the scores of the locations the other UAVs visit set to 0 (the
-search inserts only locations with a positive score, so the tours stay disjoint). First the
-tours are built one after another; then, until the time is up, a UAV's tour is re-searched
-from where it is (never worse), and now and then two tours are perturbed together.
+A fleet solution is one tour per UAV, disjoint in the optional locations. Every tour is
+searched by the single-UAV ILS of :mod:`cachetraj.heuristics.search` (insertion, 2-opt, Or-opt,
+visited/unvisited exchanges, perturbation and repair: compiled) on its UAV's travel times with
+the scores of the locations the *other* tours visit set to 0 -- the search inserts only
+locations with a positive score, so the tours stay disjoint and a re-search from a tour
+never returns a worse one. The tours are first built one after another; then, until the
+time is up, each round applies one of:
+
+* ``research``: a tour is searched again from where it is (never worse);
+* ``relocate``: between two tours ``A`` and ``B``, a location of ``A`` that fits into ``B``
+  (cheapest insertion) moves to ``B`` -- the one whose removal frees most of ``A``'s budget,
+  or in half the rounds a random one; then
+  ``A`` (with the freed budget) and ``B`` are searched again (never worse: the move keeps
+  the score);
+* ``exchange``: the two tours swap one location each where that shortens them (in total)
+  within their budgets -- the most, or in half the rounds a random such swap -- then both
+  are searched again (never worse);
+* ``perturb``: two tours lose a random share of their locations and are rebuilt in random
+  order (may be worse; accepted if within :data:`ACCEPT` of the best, record-to-record).
+
+After :data:`RESTART_AFTER` rounds without a new best the search returns to the best
+solution. It stops early once every location some UAV can reach is visited.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
 from cachetraj.fleet.fleet import Fleet
 from cachetraj.fleet.result import FleetResult
-from cachetraj.heuristics.ils import heuristic, warm_up
-from cachetraj.instance import Instance
+from cachetraj.heuristics.ils import warm_up
+from cachetraj.heuristics.search import search
+from cachetraj.heuristics.tour_ops import TourData, nearest
+from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.models.utd import reachable
 
 METHOD = "fleet-heuristic"
+#: ILS iterations of each tour search within a round.
+ITERATIONS = 30
+#: Record-to-record acceptance of perturbed solutions.
+ACCEPT = 0.98
+#: Rounds without a new best before the search returns to the best solution.
+RESTART_AFTER = 30
+#: Shares of the rounds given to relocate, exchange and perturb (the rest: research).
+MOVES = {"relocate": 0.3, "exchange": 0.2, "perturb": 0.25}
+
+
+class _Fleet:
+    """What the rounds share: each UAV's matrix, neighbour lists and budget, the scores."""
+
+    def __init__(self, instance: Instance, fleet: Fleet, seed: int):
+        self.instance, self.fleet = instance, fleet
+        self.times = TourData.of(instance.times, instance.scores, 0.0).times
+        self.near = nearest(self.times)
+        self.symmetric = bool(np.allclose(self.times, self.times.T, rtol=0, atol=1e-12))
+        self.limits = [u.budget * u.speed + BUDGET_TOL for u in fleet.uavs]
+        self.ends = np.zeros(instance.n, dtype=bool)
+        self.ends[list(fleet.ends())] = True
+        self.scores = np.where(self.ends, 0.0, instance.scores)
+        self.rng = np.random.default_rng(seed)
+        reach = np.zeros(instance.n, dtype=bool)
+        for k in range(fleet.size):
+            reach |= reachable(fleet.instance_of(instance, k))
+        self.ceiling = float(self.scores[reach & (self.scores > 0)].sum())
+
+    def value(self, tours) -> float:
+        visited = np.zeros(len(self.scores), dtype=bool)
+        for tour in tours:
+            visited[tour] = True
+        return float(self.scores[visited].sum())
+
+    def length(self, tour) -> float:
+        t = np.asarray(tour)
+        return float(self.times[t[:-1], t[1:]].sum())
+
+    def research(self, k: int, tours: list[np.ndarray], deadline: float) -> np.ndarray:
+        """Tour ``k`` searched again with the others' locations worth nothing."""
+        scores = self.scores.copy()
+        for j, tour in enumerate(tours):
+            if j != k:
+                scores[tour] = 0.0
+        scores.setflags(write=False)
+        data = TourData(self.times, scores, self.limits[k] - BUDGET_TOL, self.symmetric, self.near)
+        best, _, _ = search(data, np.asarray(tours[k]), self.rng, deadline, ITERATIONS)
+        return best
+
+    def relocate(self, a: int, b: int, tours: list[np.ndarray]) -> bool:
+        """Move the location of tour ``a`` that frees most of its budget into tour ``b``."""
+        A, B = tours[a], tours[b]
+        if len(A) <= 2:
+            return False
+        t = self.times
+        inner = A[1:-1]
+        freed = t[A[:-2], inner] + t[inner, A[2:]] - t[A[:-2], A[2:]]
+        cost = t[B[:-1, None], inner[None, :]] + t[inner[None, :], B[1:, None]]
+        cost -= t[B[:-1], B[1:]][:, None]
+        hop = np.argmin(cost, axis=0)
+        fits = self.length(B) + cost[hop, np.arange(len(inner))] <= self.limits[b]
+        if not fits.any():
+            return False
+        options = np.flatnonzero(fits)
+        if self.rng.random() < 0.5:
+            choice = options[np.argmax(freed[options])]
+        else:
+            choice = options[int(self.rng.integers(len(options)))]
+        node = inner[choice]
+        tours[a] = np.delete(A, choice + 1)
+        tours[b] = np.insert(B, hop[choice] + 1, node)
+        return True
+
+    def exchange(self, a: int, b: int, tours: list[np.ndarray]) -> bool:
+        """Swap one location of ``a`` for one of ``b`` where it shortens both, within budget."""
+        A, B = tours[a], tours[b]
+        if len(A) <= 2 or len(B) <= 2:
+            return False
+        t = self.times
+        ia, ib = A[1:-1], B[1:-1]
+        # in place of one another: the neighbours of the swapped location stay
+        pa, na, pb, nb = A[:-2], A[2:], B[:-2], B[2:]
+        old_a = t[pa, ia] + t[ia, na]
+        old_b = t[pb, ib] + t[ib, nb]
+        new_a = t[pa[:, None], ib[None, :]] + t[ib[None, :], na[:, None]]  # b's node into A
+        new_b = t[pb[None, :], ia[:, None]] + t[ia[:, None], nb[None, :]]  # a's node into B
+        delta_a = new_a - old_a[:, None]
+        delta_b = new_b - old_b[None, :]
+        ok = (self.length(A) + delta_a <= self.limits[a]) & (
+            self.length(B) + delta_b <= self.limits[b]
+        )
+        gain = -(delta_a + delta_b)
+        gain[~ok] = -np.inf
+        better = np.argwhere(gain > 1e-9)
+        if not len(better):
+            return False
+        if self.rng.random() < 0.5:
+            p, q = np.unravel_index(np.argmax(gain), gain.shape)
+        else:
+            p, q = better[int(self.rng.integers(len(better)))]
+        A, B = A.copy(), B.copy()
+        A[p + 1], B[q + 1] = ib[q], ia[p]
+        tours[a], tours[b] = A, B
+        return True
+
+    def perturb(self, pair, tours: list[np.ndarray], share: float) -> None:
+        for k in pair:
+            inner = tours[k][1:-1]
+            keep = inner[self.rng.random(len(inner)) > share]
+            tours[k] = np.concatenate([tours[k][:1], keep, tours[k][-1:]])
 
 
 def fleet_heuristic(
@@ -29,68 +161,68 @@ def fleet_heuristic(
     seed: int = 0,
     max_rounds: int | None = None,
 ) -> FleetResult:
-    """Best fleet tours found within ``time_limit`` seconds (default 1 s) or ``max_rounds``."""
+    """Best fleet tours found within ``time_limit`` seconds (default 1 s) or ``max_rounds``.
+
+    Returns ``feasible`` tours (no bound), or ``infeasible`` if a UAV cannot even fly from
+    its start to its end; ``stats`` holds the rounds run and the moves that found a new best.
+    """
     warm_up()
     began = time.perf_counter()
     if time_limit is None and max_rounds is None:
         time_limit = 1.0
     deadline = np.inf if time_limit is None else began + time_limit
-    rng = np.random.default_rng(seed)
-    singles = [fleet.instance_of(instance, k) for k in range(fleet.size)]
-    ends = fleet.ends()
+    f = _Fleet(instance, fleet, seed)
     K = fleet.size
-    tours: list[list[int]] = [[u.start, u.end] for u in fleet.uavs]
+    tours = [np.array([u.start, u.end]) for u in fleet.uavs]
     for k in range(K):
-        if not singles[k].fits(tours[k]):
+        if f.length(tours[k]) > f.limits[k]:
             return FleetResult.infeasible(METHOD, time.perf_counter() - began)
-
-    def taken_by_others(k: int, tours) -> np.ndarray:
-        scores = instance.scores.copy()
-        for j, tour in enumerate(tours):
-            if j != k:
-                scores[[i for i in tour if i not in ends]] = 0.0
-        scores[list(ends)] = 0.0
-        return scores
-
-    def research(k, tours, *, initial, iterations):
-        single = singles[k].with_scores(taken_by_others(k, tours))
-        found = heuristic(
-            single,
-            initial=None if initial is None else single.ids_of(initial),
-            max_iterations=iterations,
-            seed=int(rng.integers(2**31)),
-            time_limit=max(1e-3, deadline - time.perf_counter()) if np.isfinite(deadline) else None,
-        )
-        return [single.index(i) for i in found.tour]
-
-    def value(tours) -> float:
-        visited = {i for tour in tours for i in tour}
-        return float(instance.scores[sorted(visited)].sum())
-
-    share = 50
     for k in range(K):
-        tours[k] = research(k, tours, initial=None, iterations=share)
-    best, best_value = [list(t) for t in tours], value(tours)
-    rounds = 0
+        tours[k] = f.research(k, tours, deadline)
+    best, best_value = [t.copy() for t in tours], f.value(tours)
+    current = [t.copy() for t in tours]
+    rounds, stale = 0, 0
+    found: dict[str, int] = {}
+    names, weights = list(MOVES), np.array(list(MOVES.values()))
     while (max_rounds is None or rounds < max_rounds) and time.perf_counter() < deadline:
+        if best_value >= f.ceiling - 1e-9:
+            break
         rounds += 1
-        current = [list(t) for t in best]
-        if K > 1 and rounds % 3 == 0:
-            # perturb: empty two tours partly, rebuild them in random order
-            pair = rng.choice(K, size=2, replace=False)
-            for k in pair:
-                inner = current[k][1:-1]
-                keep = [i for i in inner if rng.random() > 0.5]
-                current[k] = [current[k][0], *keep, current[k][-1]]
-            for k in rng.permutation(pair):
-                current[k] = research(k, current, initial=current[k], iterations=share)
+        trial = [t.copy() for t in current]
+        draw = f.rng.random()
+        move = "research"
+        if K > 1 and draw < weights.sum():
+            move = names[int(np.searchsorted(np.cumsum(weights), draw, side="right"))]
+        if move == "research":
+            k = int(f.rng.integers(K))
+            trial[k] = f.research(k, trial, deadline)
         else:
-            k = int(rng.integers(K))
-            current[k] = research(k, current, initial=current[k], iterations=share)
-        if value(current) > best_value + 1e-9:
-            best, best_value = current, value(current)
+            a, b = (int(v) for v in f.rng.choice(K, size=2, replace=False))
+            if move == "relocate":
+                f.relocate(a, b, trial)
+            elif move == "exchange":
+                f.exchange(a, b, trial)
+            else:
+                f.perturb((a, b), trial, f.rng.uniform(0.2, 0.7))
+            order = (a, b) if f.rng.random() < 0.5 else (b, a)
+            for k in order:
+                trial[k] = f.research(k, trial, deadline)
+        value = f.value(trial)
+        if value >= ACCEPT * best_value - 1e-9 and (move != "perturb" or value > 0):
+            current = trial
+        if value > best_value + 1e-9:
+            best, best_value, stale = [t.copy() for t in trial], value, 0
+            found[move] = found.get(move, 0) + 1
+        else:
+            stale += 1
+            if stale % RESTART_AFTER == 0:
+                current = [t.copy() for t in best]
     result = FleetResult.from_indices(
-        instance, fleet, best, method=METHOD, status="feasible", stats={"rounds": rounds}
+        instance,
+        fleet,
+        [t.tolist() for t in best],
+        method=METHOD,
+        status="feasible",
+        stats={"rounds": rounds, **{f"best_by_{k}": v for k, v in found.items()}},
     )
-    result = FleetResult(**{**result.__dict__, "runtime_s": time.perf_counter() - began})
-    return result
+    return dataclasses.replace(result, runtime_s=time.perf_counter() - began)
