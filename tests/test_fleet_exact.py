@@ -37,8 +37,9 @@ def test_exact_matches_brute_force(seed, n, budget, path, k, symmetry):
     fleet = Fleet.identical(instance, k)
     exact = solve_fleet_exact(instance, fleet, symmetry=symmetry, incumbent=seed % 2 == 0)
     check_fleet_result(instance, fleet, exact)
-    assert exact.status == "optimal"
-    assert exact.score == pytest.approx(solve_fleet_brute_force(instance, fleet).score)
+    brute = solve_fleet_brute_force(instance, fleet)
+    assert exact.status == ("infeasible" if brute.status == "infeasible" else "optimal")
+    assert exact.score == pytest.approx(brute.score)
 
 
 def test_exact_with_different_uavs():

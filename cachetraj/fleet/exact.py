@@ -102,10 +102,82 @@ def solve_fleet_exact(
         result = dataclasses.replace(found, method=METHOD, status="optimal", bound=found.score)
         return dataclasses.replace(result, runtime_s=elapsed(), stats=stats)
     model = build_fleet_model(instance, fleet, symmetry=symmetry, incompatible=incompatible)
-    translation = translate(model)
     stats["model_s"] = elapsed()
-    if translation.infeasible:
+    remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
+    status, tours, _ = solve_fleet_model(
+        model,
+        time_limit=remaining,
+        seed=seed,
+        start_tours=None if start_tours is None else _ordered(model, fleet, start_tours, symmetry),
+        strengthen=strengthen,
+        fractional=fractional,
+        tolerance=tolerance,
+        flow_depth=flow_depth,
+        restart=restart,
+        verbose=verbose,
+        stats=stats,
+    )
+    if status == "infeasible":
         return FleetResult.infeasible(METHOD, elapsed(), stats=stats)
+    bound = stats.pop("bound")
+    if tours is None:
+        tours = start_tours
+    if tours is None:
+        tours = [[uav.start, uav.end] for uav in fleet.uavs]
+    fits = all(fleet.instance_of(instance, k).fits(t) for k, t in enumerate(tours))
+    if not fits and start_tours is not None:
+        stats["overrun_tours"] = tours
+        tours, status = start_tours, "feasible"
+    result = FleetResult.from_indices(
+        instance,
+        fleet,
+        tours,
+        method=METHOD,
+        status="optimal" if status == "optimal" else "time_limit",
+    )
+    if status == "feasible":
+        result = dataclasses.replace(result, status="feasible")
+    if result.status == "optimal":
+        bound = result.score
+    elif bound is None:
+        bound = ceiling
+    else:
+        bound = max(result.score, bound)
+        if proven(bound, result.score) and status == "optimal":
+            bound = result.score
+    return dataclasses.replace(result, bound=bound, runtime_s=elapsed(), stats=stats)
+
+
+def solve_fleet_model(
+    model: pyo.ConcreteModel,
+    *,
+    time_limit: float | None = None,
+    seed: int = 0,
+    start_tours: Sequence[Sequence[int]] | None = None,
+    start_values: Sequence[tuple[Any, float]] = (),
+    strengthen: bool = False,
+    fractional: bool = True,
+    tolerance: float = 0.05,
+    flow_depth: int | None = 0,
+    restart: bool = True,
+    verbose: bool = False,
+    stats: dict | None = None,
+) -> tuple[str, list[list[int]] | None, float | None]:
+    """Solve a fleet model (:func:`.model.build_fleet_model`, any blocks) by branch-and-cut.
+
+    Returns ``(status, tours, objective)``: ``optimal``, ``time_limit`` or ``infeasible``;
+    the best solution's tours (instance indices, one per UAV, ``None`` without a solution)
+    and objective value; the solution is loaded into the model. SCIP's figures and its
+    ``bound`` go to ``stats``.
+    """
+    stats = {} if stats is None else stats
+    began = time.perf_counter()
+    translation = translate(model)
+    stats["translate_s"] = time.perf_counter() - began
+    if time_limit is not None:
+        time_limit = max(0.0, time_limit - stats["translate_s"])
+    if translation.infeasible:
+        return "infeasible", None, None
     scip = translation.scip
     if not verbose:
         scip.hideOutput()
@@ -134,10 +206,9 @@ def solve_fleet_exact(
         var = translation.scip_var(model.z[i]) if model.z[i] in translation.variables else None
         if var is not None:
             scip.chgVarBranchPriority(var, 20)
-    remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
-    _set_parameters(scip, translation, remaining, seed, restart=restart)
+    _set_parameters(scip, translation, time_limit, seed, restart=restart)
     if start_tours is not None:
-        _add_start(model, translation, _ordered(model, fleet, start_tours, symmetry))
+        _add_start(model, translation, start_tours, start_values)
     scip.optimize()
     for handler in handlers:
         for key, value in handler.stats.items():
@@ -150,9 +221,9 @@ def solve_fleet_exact(
     )
     status = scip.getStatus()
     if status == "infeasible":
-        return FleetResult.infeasible(METHOD, elapsed(), stats=stats)
-    bound = _plain_bound(scip.getDualbound(), translation)
-    tours = start_tours
+        return "infeasible", None, None
+    stats["bound"] = _plain_bound(scip.getDualbound(), translation)
+    tours, objective = None, None
     if scip.getNSols() > 0:
         best = scip.getBestSol()
         for var, scip_var in translation.variables.items():
@@ -161,30 +232,8 @@ def solve_fleet_exact(
                 value = round(value)
             var.set_value(value, skip_validation=True)
         tours = tours_from_model(model)
-    if tours is None:
-        tours = [[uav.start, uav.end] for uav in fleet.uavs]
-    fits = all(fleet.instance_of(instance, k).fits(t) for k, t in enumerate(tours))
-    if not fits and start_tours is not None:
-        stats["overrun_tours"] = tours
-        tours, status = start_tours, "feasible"
-    result = FleetResult.from_indices(
-        instance,
-        fleet,
-        tours,
-        method=METHOD,
-        status="optimal" if status == "optimal" else "time_limit",
-    )
-    if status == "feasible":
-        result = dataclasses.replace(result, status="feasible")
-    if result.status == "optimal":
-        bound = result.score
-    elif bound is None:
-        bound = ceiling
-    else:
-        bound = max(result.score, bound)
-        if proven(bound, result.score) and status == "optimal":
-            bound = result.score
-    return dataclasses.replace(result, bound=bound, runtime_s=elapsed(), stats=stats)
+        objective = scip.getSolObjVal(best) + translation.objective_constant
+    return ("optimal" if status == "optimal" else "time_limit"), tours, objective
 
 
 def _ceiling(instance: Instance, fleet: Fleet) -> float:
@@ -221,7 +270,7 @@ def _ordered(
     return tours
 
 
-def _add_start(model, translation, tours: Sequence[Sequence[int]]) -> None:
+def _add_start(model, translation, tours: Sequence[Sequence[int]], others=()) -> None:
     values = []
     for block, tour in zip(model.blocks, tours, strict=True):
         used = set(zip(tour, tour[1:], strict=False))
@@ -236,6 +285,10 @@ def _add_start(model, translation, tours: Sequence[Sequence[int]]) -> None:
             var = translation.scip_var(block.y[i])
             if var is not None:
                 values.append((var, 1.0 if i in visited else 0.0))
+    for pyomo_var, value in others:
+        var = translation.scip_var(pyomo_var)
+        if var is not None:
+            values.append((var, value))
     visited = {i for tour in tours for i in tour}
     for i in model.optional:
         if not model.z[i].fixed and model.z[i] in translation.variables:

@@ -21,6 +21,9 @@ its arc variables ``x`` and visit variables ``y``, its flow and budget rows, and
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import pyomo.environ as pyo
 
 from cachetraj.errors import InputError
@@ -39,6 +42,8 @@ def build_fleet_model(
     symmetry: str = "lowest",
     prune: bool = True,
     incompatible: bool = True,
+    blocks: list[pyo.ConcreteModel] | None = None,
+    objective: Callable[[pyo.ConcreteModel], Any] | None = None,
 ) -> pyo.ConcreteModel:
     """Build the fleet model of ``instance`` for ``fleet`` (see the module's description).
 
@@ -48,6 +53,12 @@ def build_fleet_model(
         With ``blocks`` (the UAVs' UTD sub-models, in the fleet's order), ``optional``,
         ``visit_once``, ``symmetry`` (a ConstraintList), ``objective``; plain attributes
         ``instance`` and ``fleet``.
+
+    ``blocks`` and ``objective`` let a model that extends the UTD model per UAV (the
+    co-design model: :func:`cachetraj.caching.model.build_caching_model` per UAV) be linked
+    the same way: ``blocks`` are the UAVs' models, their own objectives already deactivated
+    (``None``: the UTD models), and ``objective`` a function ``(model) -> expression`` of
+    the fleet objective (``None``: the summed scores).
     """
     if symmetry not in SYMMETRY:
         raise InputError(
@@ -56,12 +67,15 @@ def build_fleet_model(
         )
     m = pyo.ConcreteModel(name=f"fleet {instance.name}".strip())
     m.instance, m.fleet = instance, fleet
-    blocks = []
-    for k in range(fleet.size):
-        block = build_utd_model(fleet.instance_of(instance, k), prune=prune)
-        block.objective.deactivate()
+    objective_of = objective
+    if blocks is None:
+        blocks = []
+        for k in range(fleet.size):
+            block = build_utd_model(fleet.instance_of(instance, k), prune=prune)
+            block.objective.deactivate()
+            blocks.append(block)
+    for k, block in enumerate(blocks):
         m.add_component(f"uav{k}", block)
-        blocks.append(block)
     m.blocks = blocks
     m.incompatible = pyo.ConstraintList()
     if incompatible:
@@ -98,8 +112,12 @@ def build_fleet_model(
                         continue
                     earlier = sum(first.y[j] for j in optional[: position + 1])
                     m.symmetry.add(second.y[i] <= earlier)
-    collected = sum(float(scores[i]) * b.y[i] for b in blocks for i in optional)
-    m.objective = pyo.Objective(expr=collected + fleet.fixed_score(instance), sense=pyo.maximize)
+    if objective_of is None:
+        collected = sum(float(scores[i]) * b.y[i] for b in blocks for i in optional)
+        expression = collected + fleet.fixed_score(instance)
+    else:
+        expression = objective_of(m)
+    m.objective = pyo.Objective(expr=expression, sense=pyo.maximize)
     return m
 
 
