@@ -9,6 +9,7 @@ not used as a stop (on metric times it would only lengthen a tour).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -64,6 +65,54 @@ def shortest_paths_by_set(
     return lengths, path
 
 
+def subsets_by_uav(instance: Instance, fleet: Fleet):
+    """The optional locations, and per UAV: the subsets (bit masks) whose shortest path fits
+    its budget, and a function giving a subset's path. ``None`` if a UAV cannot even fly
+    from its start to its end."""
+    optional = [int(i) for i in fleet.optional(instance)]
+    if len(optional) > MAX_OPTIONAL:
+        raise ValueError(f"fleet brute force handles at most {MAX_OPTIONAL} optional locations")
+    feasible, paths = [], []
+    for uav in fleet.uavs:
+        lengths, path = shortest_paths_by_set(instance.times, uav.start, uav.end, optional)
+        fits = np.flatnonzero(lengths <= uav.budget * uav.speed + BUDGET_TOL)
+        if 0 not in fits:
+            return None
+        feasible.append(fits)
+        paths.append(path)
+    return optional, feasible, paths
+
+
+def best_assignment(values: list[np.ndarray], feasible: list[np.ndarray]):
+    """Disjoint subsets, one per UAV among its feasible ones, of the largest summed value
+    (``values[k][mask]``): ``(value, masks)``."""
+    size = len(values)
+    ranked = [
+        fits[np.argsort(-values[k][fits], kind="stable")].tolist()
+        for k, fits in enumerate(feasible)
+    ]
+    tops = [float(values[k][feasible[k]].max()) for k in range(size)]
+    rest = [sum(tops[k:]) for k in range(size + 1)]
+
+    @functools.cache
+    def best(k: int, used: int) -> tuple[float, tuple[int, ...]]:
+        if k == size:
+            return 0.0, ()
+        top, choice = -math.inf, ()
+        for mask in ranked[k]:
+            if mask & used:
+                continue
+            if values[k][mask] + rest[k + 1] <= top:
+                break  # ranked by value: no later subset can do better
+            value, others = best(k + 1, used | mask)
+            value += values[k][mask]
+            if value > top + 1e-12:
+                top, choice = value, (mask, *others)
+        return top, choice
+
+    return best(0, 0)
+
+
 def solve_fleet_brute_force(
     instance: Instance, fleet: Fleet, *, time_limit: float | None = None, seed: int = 0
 ) -> FleetResult:
@@ -73,52 +122,17 @@ def solve_fleet_brute_force(
     its start to its end. Raises ``ValueError`` above :data:`MAX_OPTIONAL` optional locations.
     """
     began = time.perf_counter()
-    optional = [int(i) for i in fleet.optional(instance)]
+    found = subsets_by_uav(instance, fleet)
+    if found is None:
+        return FleetResult.infeasible("fleet-brute-force", time.perf_counter() - began)
+    optional, feasible, paths = found
     m = len(optional)
-    if m > MAX_OPTIONAL:
-        raise ValueError(f"fleet brute force handles at most {MAX_OPTIONAL} optional locations")
-    times = instance.times
     scores = np.array([instance.scores[i] for i in optional])
-    set_score = np.array(
-        [scores[[b for b in range(m) if mask >> b & 1]].sum() for mask in range(1 << m)]
-    )
-    feasible, paths = [], []
-    for uav in fleet.uavs:
-        lengths, path = shortest_paths_by_set(times, uav.start, uav.end, optional)
-        fits = np.flatnonzero(lengths <= uav.budget * uav.speed + BUDGET_TOL)
-        if 0 not in fits:
-            return FleetResult.infeasible("fleet-brute-force", time.perf_counter() - began)
-        feasible.append(fits[np.argsort(-set_score[fits], kind="stable")].tolist())
-        paths.append(path)
-
-    @functools.cache
-    def best(k: int, used: int) -> tuple[float, tuple[int, ...]]:
-        if k == fleet.size:
-            return 0.0, ()
-        top, choice = -1.0, ()
-        for mask in feasible[k]:
-            if mask & used:
-                continue
-            if set_score[mask] + remaining_bound(k + 1, used | mask) <= top:
-                continue
-            value, rest = best(k + 1, used | mask)
-            value += set_score[mask]
-            if value > top + 1e-12:
-                top, choice = value, (mask, *rest)
-        return top, choice
-
-    def remaining_bound(k: int, used: int) -> float:
-        return (
-            float(scores[[b for b in range(m) if not used >> b & 1]].sum())
-            if k < fleet.size
-            else 0.0
-        )
-
-    value, masks = best(0, 0)
+    bits = (np.arange(1 << m)[:, None] >> np.arange(m)) & 1  # row: a subset's members
+    set_score = bits @ scores if m else np.zeros(1)
+    _, masks = best_assignment([set_score] * fleet.size, feasible)
     tours = [paths[k](mask) for k, mask in enumerate(masks)]
     result = FleetResult.from_indices(
         instance, fleet, tours, method="fleet-brute-force", status="optimal"
     )
-    return FleetResult(
-        **{**result.__dict__, "bound": result.score, "runtime_s": time.perf_counter() - began}
-    )
+    return dataclasses.replace(result, bound=result.score, runtime_s=time.perf_counter() - began)

@@ -54,7 +54,7 @@ MOVES = {"relocate": 0.3, "exchange": 0.2, "perturb": 0.25}
 class _Fleet:
     """What the rounds share: each UAV's matrix, neighbour lists and budget, the scores."""
 
-    def __init__(self, instance: Instance, fleet: Fleet, seed: int):
+    def __init__(self, instance: Instance, fleet: Fleet, seed: int, scores=None):
         self.instance, self.fleet = instance, fleet
         self.times = TourData.of(instance.times, instance.scores, 0.0).times
         self.near = nearest(self.times)
@@ -62,18 +62,20 @@ class _Fleet:
         self.limits = [u.budget * u.speed + BUDGET_TOL for u in fleet.uavs]
         self.ends = np.zeros(instance.n, dtype=bool)
         self.ends[list(fleet.ends())] = True
-        self.scores = np.where(self.ends, 0.0, instance.scores)
+        # each UAV's score of each location (one row per UAV; the ends' are constants)
+        rows = np.broadcast_to(
+            instance.scores if scores is None else scores, (fleet.size, instance.n)
+        )
+        self.scores = np.where(self.ends[None, :], 0.0, np.asarray(rows, dtype=float))
         self.rng = np.random.default_rng(seed)
         reach = np.zeros(instance.n, dtype=bool)
         for k in range(fleet.size):
             reach |= reachable(fleet.instance_of(instance, k))
-        self.ceiling = float(self.scores[reach & (self.scores > 0)].sum())
+        self.ceiling = float(self.scores.max(axis=0)[reach].sum())
 
     def value(self, tours) -> float:
-        visited = np.zeros(len(self.scores), dtype=bool)
-        for tour in tours:
-            visited[tour] = True
-        return float(self.scores[visited].sum())
+        """The tours' summed score (each UAV's own scores; the tours are disjoint)."""
+        return float(sum(self.scores[k][np.unique(tour)].sum() for k, tour in enumerate(tours)))
 
     def length(self, tour) -> float:
         t = np.asarray(tour)
@@ -81,7 +83,7 @@ class _Fleet:
 
     def research(self, k: int, tours: list[np.ndarray], deadline: float) -> np.ndarray:
         """Tour ``k`` searched again with the others' locations worth nothing."""
-        scores = self.scores.copy()
+        scores = self.scores[k].copy()
         for j, tour in enumerate(tours):
             if j != k:
                 scores[tour] = 0.0
@@ -160,8 +162,15 @@ def fleet_heuristic(
     time_limit: float | None = None,
     seed: int = 0,
     max_rounds: int | None = None,
+    scores=None,
+    initial=None,
 ) -> FleetResult:
     """Best fleet tours found within ``time_limit`` seconds (default 1 s) or ``max_rounds``.
+
+    ``scores``: one row of scores per UAV (a UAV's own value of each location, e.g. the
+    reward its cache earns there; default the instance's scores for all) -- the result's
+    ``score`` is then their sum over each UAV's visits plus the ends' instance scores.
+    ``initial``: tours (instance indices, one per UAV, disjoint, within budget) to start from.
 
     Returns ``feasible`` tours (no bound), or ``infeasible`` if a UAV cannot even fly from
     its start to its end; ``stats`` holds the rounds run and the moves that found a new best.
@@ -171,12 +180,14 @@ def fleet_heuristic(
     if time_limit is None and max_rounds is None:
         time_limit = 1.0
     deadline = np.inf if time_limit is None else began + time_limit
-    f = _Fleet(instance, fleet, seed)
+    f = _Fleet(instance, fleet, seed, scores)
     K = fleet.size
     tours = [np.array([u.start, u.end]) for u in fleet.uavs]
     for k in range(K):
         if f.length(tours[k]) > f.limits[k]:
             return FleetResult.infeasible(METHOD, time.perf_counter() - began)
+    if initial is not None:
+        tours = [np.asarray(t, dtype=np.int64) for t in initial]
     for k in range(K):
         tours[k] = f.research(k, tours, deadline)
     best, best_value = [t.copy() for t in tours], f.value(tours)
@@ -223,6 +234,7 @@ def fleet_heuristic(
         [t.tolist() for t in best],
         method=METHOD,
         status="feasible",
+        score=None if scores is None else best_value + fleet.fixed_score(instance),
         stats={"rounds": rounds, **{f"best_by_{k}": v for k, v in found.items()}},
     )
     return dataclasses.replace(result, runtime_s=time.perf_counter() - began)
