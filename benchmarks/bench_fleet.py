@@ -6,6 +6,7 @@ it finishes, so an interrupted run keeps what it did and a re-run skips what is 
     python benchmarks/bench_fleet.py exact --sets 2 1 3 --cap 60        # fleet_exact.csv
     python benchmarks/bench_fleet.py optima                             # top_optima.csv
     python benchmarks/bench_fleet.py heuristic --sets 1 2 3 --time 2 --pyvrp
+    python benchmarks/bench_fleet.py codesign                           # fleet_codesign.csv
 
 ``exact``: :func:`cachetraj.fleet.exact.solve_fleet_exact` with a cap per instance (the
 fleet heuristic's start included in it; the compiled code is loaded before the clock starts).
@@ -14,6 +15,10 @@ proof time), the project's own reference values. ``heuristic``: the fleet heuris
 ``--pyvrp``, PyVRP (several vehicles, optional clients with prizes, max duration; the setup of
 ``../shared/PEERS.md``) with the same time on each instance, side by side in one run; gaps to
 the proven optimum, or to the best value found where none is proven (column ``reference``).
+``codesign``: the reward of distinct per-UAV caches against one shared most-popular cache
+on every UAV, across capacities and localities: exact for both on tiny instances (8
+locations, 20 files), the co-design heuristic against the shared cache with the fleet
+search on 40 locations (60 files).
 Timings come from a machine shared with other jobs: they are indicative.
 """
 
@@ -245,6 +250,81 @@ def summarise_heuristic(args) -> None:
         print(f"| {name} | {len(group)} | " + " | ".join(cells) + " |")
 
 
+# -- fleet co-design ------------------------------------------------------------------------
+def run_codesign(args) -> None:
+    """Distinct per-UAV caches against one shared most-popular cache, across capacities and
+    localities: exact on tiny instances (brute force for both), heuristic on larger ones."""
+    from cachetraj import paper_instance
+    from cachetraj.caching.zipf import zipf_catalogue
+    from cachetraj.fleet import Fleet
+    from cachetraj.fleet.codesign import (
+        codesign_heuristic,
+        popular_cache,
+        shared_cache,
+        solve_codesign_brute_force,
+    )
+    from cachetraj.fleet.enumerate import solve_fleet_brute_force
+    from cachetraj.heuristics.ils import warm_up
+
+    warm_up()
+    out = RESULTS / args.out
+    if out.exists():
+        out.unlink()
+    for size, n, budget, files in (("tiny", 8, 3.0, 20), ("n40", 40, 6.0, 60)):
+        for capacity in args.capacities:
+            for locality in args.localities:
+                for seed in args.seeds:
+                    instance = paper_instance(n, budget, seed=seed)
+                    fleet = Fleet.identical(instance, args.uavs)
+                    catalogue = zipf_catalogue(
+                        instance,
+                        files=files,
+                        locality=locality,
+                        capacity_fraction=capacity,
+                        seed=seed,
+                    )
+                    if size == "tiny":
+                        distinct = solve_codesign_brute_force(instance, fleet, catalogue)
+                        cache = popular_cache(catalogue, catalogue.capacity)
+                        rewards = np.asarray(catalogue.weights)[:, cache].sum(axis=1)
+                        shared = solve_fleet_brute_force(instance.with_scores(rewards), fleet)
+                        how = "exact (brute force)"
+                    else:
+                        distinct = codesign_heuristic(
+                            instance, fleet, catalogue, time_limit=args.time, seed=seed
+                        )
+                        shared = shared_cache(
+                            instance, fleet, catalogue, time_limit=args.time, seed=seed
+                        )
+                        how = f"heuristic, {args.time:g} s each"
+                    gain = distinct.score / shared.score - 1 if shared.score > 0 else math.nan
+                    row = {
+                        "size": size,
+                        "n": n,
+                        "uavs": fleet.size,
+                        "files": files,
+                        "capacity_fraction": capacity,
+                        "locality": locality,
+                        "seed": seed,
+                        "distinct": round(distinct.score, 6),
+                        "shared": round(shared.score, 6),
+                        "gain": round(gain, 6),
+                        "how": how,
+                    }
+                    _append(out, row)
+    rows = read_rows(args.out)
+    print("| instances | capacity | locality | mean gain of distinct caches | max |")
+    print("|---|---|---|---|---|")
+    keys = sorted({(r["size"], r["capacity_fraction"], r["locality"]) for r in rows})
+    for size, capacity, locality in keys:
+        gains = [
+            float(r["gain"])
+            for r in rows
+            if (r["size"], r["capacity_fraction"], r["locality"]) == (size, capacity, locality)
+        ]
+        print(f"| {size} | {capacity} | {locality} | {np.mean(gains):.2%} | {max(gains):.2%} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -265,6 +345,14 @@ def main() -> None:
     summary = sub.add_parser("summary")
     summary.add_argument("--out", default="fleet_heuristic.csv")
     summary.set_defaults(run=summarise_heuristic)
+    codesign = sub.add_parser("codesign")
+    codesign.add_argument("--capacities", type=float, nargs="+", default=[0.05, 0.1, 0.2])
+    codesign.add_argument("--localities", type=float, nargs="+", default=[0.0, 0.5, 1.0])
+    codesign.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    codesign.add_argument("--uavs", type=int, default=3)
+    codesign.add_argument("--time", type=float, default=1.0)
+    codesign.add_argument("--out", default="fleet_codesign.csv")
+    codesign.set_defaults(run=run_codesign)
     args = parser.parse_args()
     args.run(args)
 
