@@ -72,7 +72,7 @@ def run_exact(args) -> None:
     done = _done(out)
     for path in instances(args.sets):
         name = path.name.removesuffix(".txt")
-        if name in done:
+        if name in done or (args.only and name not in args.only):
             continue
         instance, fleet = read_top(path)
         began = time.perf_counter()
@@ -333,6 +333,7 @@ def main() -> None:
     exact.add_argument("--cap", type=float, default=60.0)
     exact.add_argument("--seed", type=int, default=0)
     exact.add_argument("--out", default="fleet_exact.csv")
+    exact.add_argument("--only", nargs="*", help="these instances only")
     exact.set_defaults(run=run_exact)
     sub.add_parser("optima").set_defaults(run=run_optima)
     heuristic = sub.add_parser("heuristic")

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
+from pyscipopt import SCIP_PARAMSETTING
 
 from cachetraj.fleet.fleet import Fleet
 from cachetraj.fleet.model import build_fleet_model, tours_from_model
@@ -48,6 +49,7 @@ def solve_fleet_exact(
     tolerance: float = 0.05,
     flow_depth: int | None = 0,
     restart: bool = True,
+    scip_heuristics: bool = False,
     verbose: bool = False,
 ) -> FleetResult:
     """Optimal fleet tours by branch-and-cut (or the best found and SCIP's bound in time).
@@ -71,6 +73,10 @@ def solve_fleet_exact(
     strengthen
         Add the 2-cycle cuts of each UAV
         (:func:`~cachetraj.solvers.branch_and_cut.add_two_cycle_cuts`).
+    scip_heuristics
+        Keep SCIP's primal heuristics on although the fleet heuristic's tours seed it (off
+        by default: with the start at the optimum they only cost time; on p1.3.n / p1.3.o
+        the bound at 60 s fell from 213.8 / 226.7 to 206.8 / proven 205 in 42 s).
     fractional, tolerance, flow_depth, restart, verbose
         As for :func:`cachetraj.solvers.branch_and_cut.solve_model`.
 
@@ -114,6 +120,7 @@ def solve_fleet_exact(
         tolerance=tolerance,
         flow_depth=flow_depth,
         restart=restart,
+        heuristics=scip_heuristics or start_tours is None,
         verbose=verbose,
         stats=stats,
     )
@@ -160,6 +167,7 @@ def solve_fleet_model(
     tolerance: float = 0.05,
     flow_depth: int | None = 0,
     restart: bool = True,
+    heuristics: bool = True,
     verbose: bool = False,
     stats: dict | None = None,
 ) -> tuple[str, list[list[int]] | None, float | None]:
@@ -207,6 +215,8 @@ def solve_fleet_model(
         if var is not None:
             scip.chgVarBranchPriority(var, 20)
     _set_parameters(scip, translation, time_limit, seed, restart=restart)
+    if not heuristics:
+        scip.setHeuristics(SCIP_PARAMSETTING.OFF)
     if start_tours is not None:
         _add_start(model, translation, start_tours, start_values)
     scip.optimize()
