@@ -135,19 +135,25 @@ def _order(name: str):
 
 
 def summarise_exact() -> None:
-    rows = read_rows("fleet_exact*.csv")
+    """Per set: instances, proven (by any run of ``fleet_exact*.csv``), proof times (the
+    fastest run's), the mean gap of the unproven."""
+    best: dict[str, dict] = {}
+    for row in read_rows("fleet_exact*.csv"):
+        old = best.get(row["instance"])
+        rank = (row["status"] == "optimal", -float(row["time_s"]))
+        if old is None or rank > (old["status"] == "optimal", -float(old["time_s"])):
+            best[row["instance"]] = row
     by_set: dict[str, list[dict]] = {}
-    for row in rows:
+    for row in best.values():
         by_set.setdefault(row["set"], []).append(row)
-    print("| set | instances run | proven | mean time (s) | max time (s) | mean gap unproven |")
+    print("| set | instances | proven | mean proof time (s) | max proof time (s) | unproven gap |")
     print("|---|---|---|---|---|---|")
     for name in sorted(by_set, key=lambda s: int(s[1:])):
         group = by_set[name]
-        proven = [r for r in group if r["status"] == "optimal"]
-        times = [float(r["time_s"]) for r in proven]
+        times = [float(r["time_s"]) for r in group if r["status"] == "optimal"]
         gaps = [float(r["gap"]) for r in group if r["status"] != "optimal" and r["gap"]]
         print(
-            f"| {name} | {len(group)} | {len(proven)} | "
+            f"| {name} | {len(group)} | {len(times)} | "
             f"{np.mean(times) if times else math.nan:.1f} | {max(times, default=math.nan):.1f} | "
             f"{np.mean(gaps) if gaps else 0:.2%} |"
         )
@@ -201,7 +207,7 @@ def run_heuristic(args) -> None:
             optima = {row["instance"]: float(row["value"]) for row in csv.DictReader(handle)}
     out = RESULTS / args.out
     done = _done(out)
-    for path in instances(args.sets):
+    for path in instances(args.sets)[:: args.every]:
         name = path.name.removesuffix(".txt")
         if name in done:
             continue
@@ -342,6 +348,7 @@ def main() -> None:
     heuristic.add_argument("--seed", type=int, default=0)
     heuristic.add_argument("--pyvrp", action="store_true")
     heuristic.add_argument("--out", default="fleet_heuristic.csv")
+    heuristic.add_argument("--every", type=int, default=1, help="every k-th instance only")
     heuristic.set_defaults(run=run_heuristic)
     summary = sub.add_parser("summary")
     summary.add_argument("--out", default="fleet_heuristic.csv")

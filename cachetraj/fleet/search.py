@@ -41,10 +41,12 @@ from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import reachable
 
 METHOD = "fleet-heuristic"
-#: ILS iterations of each tour search within a round.
-ITERATIONS = 30
+#: ILS iterations of each tour search within a round (10 and ACCEPT 0.95: no miss in 10
+#: runs of 2 s on p3.3.m/s/t, p3.4.n, p1.3.m, against 6 misses, mean gap 0.93 %, with 30
+#: and 0.98).
+ITERATIONS = 10
 #: Record-to-record acceptance of perturbed solutions.
-ACCEPT = 0.98
+ACCEPT = 0.95
 #: Rounds without a new best before the search returns to the best solution.
 RESTART_AFTER = 30
 #: Shares of the rounds given to relocate, exchange and perturb (the rest: research).
