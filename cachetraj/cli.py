@@ -209,6 +209,10 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.max_iterations is not None and args.max_iterations < 1:
         raise InputError(f"must be positive, got {args.max_iterations}", field="--max-iterations")
 
+    from cachetraj.cli_fleet import is_fleet_file, run_fleet_solve
+
+    if is_fleet_file(args.path):  # a Team Orienteering file: its whole fleet is solved
+        return run_fleet_solve(args)
     instance, catalogue, unit, altitude = _load(args.path)
     for path in args.export:
         check_export(path, instance, source=str(args.path))
