@@ -190,7 +190,10 @@ def pyvrp_top(instance, fleet, seconds: float, seed: int = 0):
     tours = []
     for route in result.best.routes():
         visits = [activity.idx for activity in route if activity.is_client()]
-        tours.append([start, *(customers[c] for c in visits), end])
+        tour = [start, *(customers[c] for c in visits), end]
+        # PyVRP may end on an infeasible best solution (its penalties at their maximum): a
+        # route over the budget in real times counts as not flown
+        tours.append(tour if instance.fits(tour) else [start, end])
     tours += [[start, end]] * (fleet.size - len(tours))
     return tours
 
