@@ -226,7 +226,11 @@ def run_heuristic(args) -> None:
             began = time.perf_counter()
             tours = pyvrp_top(instance, fleet, args.time, seed=args.seed)
             row["pyvrp_time_s"] = round(time.perf_counter() - began, 3)
-            row["pyvrp"] = check_fleet(instance, fleet, [instance.ids_of(t) for t in tours]).score
+            if instance.fits([instance.start, instance.end]):
+                ids = [instance.ids_of(t) for t in tours]
+                row["pyvrp"] = check_fleet(instance, fleet, ids).score
+            else:  # no path fits: the instance is infeasible, worth 0 to everyone
+                row["pyvrp"] = 0.0
             values.append(row["pyvrp"])
         proven = name in optima
         row["reference"] = optima[name] if proven else max(values)
