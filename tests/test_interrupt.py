@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 import pytest
-from processes import signal_and_wait, start_cli
+from processes import run_cli, signal_and_wait, start_cli
 
 from cachetraj import check, interrupt, load_scenario, paper_instance, solve
 from cachetraj.result import Result
@@ -130,6 +130,9 @@ def test_the_cli_returns_the_best_tour_on_a_signal(big, method, number):
 @pytest.mark.slow
 def test_signals_at_random_moments(big):
     """60 solves signalled at random moments: each exits 130 within 5 s, no traceback."""
+    # compiled code is built once after a change of the sources, and that cannot stop early
+    warm = run_cli(["solve", big, "--method", "heuristic", "--max-iterations", "5"])
+    assert warm.returncode == 0, warm.stderr
     draw = random.Random(13)
     outcomes = {"interrupted": 0, "before": 0, "optimal": 0}
     for trial in range(60):

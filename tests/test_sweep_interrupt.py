@@ -88,12 +88,12 @@ def _interrupt(path, out, *, workers, delay, number, group):
 
 def _check_trial(sweep_file, out, *, workers, delay, number, group):
     path, reference = sweep_file
-    status, _, err, waited = _interrupt(
+    status, out_text, err, waited = _interrupt(
         path, out, workers=workers, delay=delay, number=number, group=group
     )
     assert "Traceback" not in err, err
-    if status == 0:
-        return False  # finished before the signal
+    if status == 0 or (status == -signal.SIGTERM and " runs of " in out_text):
+        return False  # finished before the signal (a SIGTERM while exiting: as by default)
     assert status == 130, (status, err)
     assert waited < 5, f"exited {waited:.1f} s after the signal"
     lines = err.strip().splitlines()
