@@ -25,6 +25,7 @@ from typing import Any
 
 from cachetraj import interrupt, report
 from cachetraj.errors import InputError
+from cachetraj.outputs import json_safe
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
@@ -249,7 +250,7 @@ def run_solve(args: argparse.Namespace) -> int:
 
     if args.json:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
-        print(json.dumps(_finite(record), allow_nan=False))
+        print(json.dumps(json_safe(record), allow_nan=False))
     else:
         print(report.summary(instance, result, unit=unit))
     if args.csv is not None:
@@ -439,17 +440,6 @@ def _write_plot(path: Path, instance: Any, result: Any, catalogue: Any) -> None:
 
     ax = plot_tour(instance, result, catalogue=catalogue)
     ax.figure.savefig(path, dpi=150)
-
-
-def _finite(value: Any) -> Any:
-    """``value`` with non-finite floats (JSON has none) replaced by ``None``."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _finite(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(item) for item in value]
-    return value
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 from cachetraj.errors import InputError
+from cachetraj.outputs import json_safe
 
 
 def is_fleet_file(path: Path) -> bool:
@@ -43,19 +44,8 @@ def run_fleet_solve(args: argparse.Namespace) -> int:
     )
     if args.json:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
-        print(json.dumps(_finite(record), allow_nan=False))
+        print(json.dumps(json_safe(record), allow_nan=False))
     else:
         print(f"{instance.name}: {fleet.size} UAVs, budget {instance.budget:g} each")
         print(result.summary(fleet))
     return 0
-
-
-def _finite(value):
-    """``value`` with non-finite floats (JSON has none) replaced by ``None``."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _finite(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(item) for item in value]
-    return value

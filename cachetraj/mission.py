@@ -33,6 +33,7 @@ import numpy as np
 
 from cachetraj.errors import InputError
 from cachetraj.instance import Instance
+from cachetraj.outputs import json_safe, open_output
 from cachetraj.result import Result
 
 DEFAULT_ALTITUDE_M = 50.0
@@ -138,7 +139,7 @@ def write_plan(handle: IO[str], instance: Instance, result: Result, **options: A
         "rallyPoints": {"points": [], "version": 2},
         "version": 1,
     }
-    json.dump(_plain(plan), handle, indent=4, allow_nan=False)
+    json.dump(json_safe(plan), handle, indent=4, allow_nan=False)
     handle.write("\n")
 
 
@@ -190,7 +191,7 @@ def write_geojson(handle: IO[str], instance: Instance, result: Result, **options
         line = [_lonlat(latlon[k]) for k in stops]
         features.append(_feature("LineString", line, tour))
     collection = {"type": "FeatureCollection", "features": features}
-    json.dump(_plain(collection), handle, indent=1, allow_nan=False)
+    json.dump(json_safe(collection), handle, indent=1, allow_nan=False)
     handle.write("\n")
 
 
@@ -294,14 +295,6 @@ def export_mission(
     return path
 
 
-def open_output(path: Path, force: bool, *, newline: str | None = None) -> IO[str]:
-    """``path`` opened for writing text; an existing file only with ``force``."""
-    try:
-        return path.open("w" if force else "x", encoding="utf-8", newline=newline)
-    except FileExistsError:
-        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
-
-
 # -- pieces ---------------------------------------------------------------------------------
 def _latlon(instance: Instance, source: str | None = None) -> np.ndarray:
     if instance.latlon is None:
@@ -337,17 +330,3 @@ def _feature(kind: str, coordinates: Any, properties: dict[str, Any]) -> dict[st
 
 def _json_id(value: Any) -> Any:
     return value if isinstance(value, str | int) and not isinstance(value, bool) else str(value)
-
-
-def _plain(value: Any) -> Any:
-    """Numpy scalars as Python numbers, non-finite floats as ``None`` (JSON has neither)."""
-    if isinstance(value, dict):
-        return {key: _plain(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(item) for item in value]
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    return value

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from cachetraj.mission import open_output
+from cachetraj.outputs import open_output
 
 
 def summary(instance: Any, result: Any, *, unit: str = "") -> str:

@@ -35,6 +35,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
             "readers",
             "geo",
             "energy",
+            "outputs",
             "mission",
             "report",
             "plot",

@@ -1,0 +1,33 @@
+"""Files the toolkit writes: never over an existing one without ``force``, JSON without NaN."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from pathlib import Path
+from typing import IO, Any
+
+from cachetraj.errors import InputError
+
+
+def open_output(path: Path, force: bool, *, newline: str | None = None) -> IO[str]:
+    """``path`` opened for writing text; an existing file only with ``force``."""
+    try:
+        return path.open("w" if force else "x", encoding="utf-8", newline=newline)
+    except FileExistsError:
+        raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with numpy scalars as Python numbers and non-finite floats as ``None``
+    (JSON has neither), through dicts, lists and tuples."""
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(item) for item in value]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return value
+    if isinstance(value, numbers.Integral):  # numpy's integers register as Integral
+        return int(value)
+    value = float(value)  # and numpy's floats as Real, without importing numpy here
+    return value if math.isfinite(value) else None
