@@ -143,9 +143,9 @@ def test_signals_at_random_moments(big):
         args += ["--json"] if json_mode else []
         delay = draw.uniform(0.0, 4.0)
         status, out, err, waited = _signal_cli(args, delay, number)
-        if status in (0, -signal.SIGTERM) and out and json_mode:
+        if status in (0, -signal.SIGTERM) and out:
             # done before the signal (SIGTERM while exiting ends the process as by default)
-            assert json.loads(out)["status"] != "interrupted"
+            assert "interrupted" not in out and "Traceback" not in err
             continue
         message = f"trial {trial}: {method} {number} after {delay:.2f} s"
         assert status is not None, f"{message}: did not exit"
