@@ -16,7 +16,6 @@ import csv
 import importlib
 import json
 import math
-import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -25,7 +24,8 @@ from typing import Any
 
 from cachetraj import interrupt, report
 from cachetraj.errors import InputError
-from cachetraj.outputs import json_safe
+from cachetraj.interrupt import INTERRUPTED
+from cachetraj.outputs import json_safe, solver_output_to_stderr
 
 #: subcommand name -> "module:function" adding its parser to the subparsers action
 COMMANDS: dict[str, str] = {
@@ -38,9 +38,6 @@ COMMANDS: dict[str, str] = {
 
 #: Methods that run no compiled code (the others load it before their clock starts).
 NO_COMPILED_CODE = ("greedy", "greedy-added", "brute-force")
-
-#: Exit status after an interrupt (Ctrl-C or SIGTERM), as shells report SIGINT.
-INTERRUPTED = 130
 
 
 def main(argv: Sequence[str] | None = None, *, prog: str = "cachetraj") -> int:
@@ -262,27 +259,6 @@ def run_solve(args: argparse.Namespace) -> int:
             path, instance, result, altitude_m=altitude, catalogue=catalogue, force=args.force
         )
     return INTERRUPTED if stop.requested else 0
-
-
-@contextlib.contextmanager
-def solver_output_to_stderr():
-    """Send what is printed within the block to stderr: Python's ``print`` and, by file
-    descriptor, C libraries' output (SCIP, HiGHS), so stdout holds only the report."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-        os.dup2(2, 1)
-    except OSError:
-        saved = None
-    try:
-        with contextlib.redirect_stdout(sys.stderr):
-            yield
-    finally:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        if saved is not None:
-            os.dup2(saved, 1)
-            os.close(saved)
 
 
 def _load(path: Path) -> tuple[Any, Any, str, float]:

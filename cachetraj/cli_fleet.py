@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -39,13 +40,26 @@ def run_fleet_solve(args: argparse.Namespace) -> int:
     FLEET_METHODS.check(args.method, field="--method")
     options = {} if args.engine is None else {"engine": args.engine}
     FLEET_METHODS.check_options(args.method, options, field="--engine")
-    result = solve_fleet(
-        instance, fleet, args.method, time_limit=args.time_limit, seed=args.seed, **options
-    )
+    from cachetraj import interrupt
+    from cachetraj.heuristics.ils import warm_up
+    from cachetraj.outputs import solver_output_to_stderr
+
+    # as for one UAV: the machine code loads with a signal held, then Ctrl-C / SIGTERM is the
+    # time limit reached now (the best tours so far, status interrupted, exit 130)
+    with interrupt.stopping_on_signals() as held:
+        warm_up()
+    if held.requested:
+        raise KeyboardInterrupt
+    with solver_output_to_stderr(), interrupt.stopping_on_signals() as stop:
+        result = solve_fleet(
+            instance, fleet, args.method, time_limit=args.time_limit, seed=args.seed, **options
+        )
+    if stop.requested and result.status not in ("optimal", "infeasible"):
+        result = dataclasses.replace(result, status="interrupted")
     if args.json:
         record = {"instance": instance.name, "budget": instance.budget, **result.to_dict()}
         print(json.dumps(json_safe(record), allow_nan=False))
     else:
         print(f"{instance.name}: {fleet.size} UAVs, budget {instance.budget:g} each")
         print(result.summary(fleet))
-    return 0
+    return interrupt.INTERRUPTED if stop.requested else 0

@@ -22,6 +22,9 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 
+#: Exit status after an interrupt (Ctrl-C or SIGTERM), as shells report SIGINT.
+INTERRUPTED = 130
+
 #: The signals that stop a solve.
 SIGNALS: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)
 #: Signals after which the next one raises KeyboardInterrupt.

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import numbers
+import os
+import sys
 from pathlib import Path
 from typing import IO, Any
 
@@ -31,3 +34,24 @@ def json_safe(value: Any) -> Any:
         return int(value)
     value = float(value)  # and numpy's floats as Real, without importing numpy here
     return value if math.isfinite(value) else None
+
+
+@contextlib.contextmanager
+def solver_output_to_stderr():
+    """Send what is printed within the block to stderr: Python's ``print`` and, by file
+    descriptor, C libraries' output (SCIP, HiGHS), so stdout holds only the report."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+        os.dup2(2, 1)
+    except OSError:
+        saved = None
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        if saved is not None:
+            os.dup2(saved, 1)
+            os.close(saved)

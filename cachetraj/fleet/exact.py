@@ -28,6 +28,7 @@ from cachetraj.solvers.branch_and_cut import (
     _plain_bound,
     _set_parameters,
     add_two_cycle_cuts,
+    optimize,
 )
 from cachetraj.solvers.outcome import proven
 from cachetraj.solvers.translate import translate
@@ -219,7 +220,7 @@ def solve_fleet_model(
         scip.setHeuristics(SCIP_PARAMSETTING.OFF)
     if start_tours is not None:
         _add_start(model, translation, start_tours, start_values)
-    scip.optimize()
+    optimize(scip)
     for handler in handlers:
         for key, value in handler.stats.items():
             stats[key] = stats.get(key, 0) + value

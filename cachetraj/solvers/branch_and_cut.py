@@ -481,12 +481,7 @@ def solve_model(
     scip.includeEventhdlr(events, "progress", "progress lines on the cachetraj logger")
     if start_tour is not None:
         _add_start(model, translation, start_tour, start_values)
-    # Ctrl-C is ours (cachetraj.interrupt): SCIP's own handler would print to stdout
-    scip.setBoolParam("misc/catchctrlc", False)
-    if interrupt.requested():
-        scip.setRealParam("limits/time", 0.0)
-    with interrupt.on_request(scip.interruptSolve):
-        scip.optimize()
+    optimize(scip)
     stats.update(handler.stats)
     for plugin in plugins:
         stats["model_cuts"] = stats.get("model_cuts", 0) + plugin.stats["rows"]
@@ -517,6 +512,19 @@ def solve_model(
         bound=objective if status == "optimal" else bound,
         stats=stats,
     )
+
+
+def optimize(scip) -> None:
+    """``scip.optimize()`` that a Ctrl-C or SIGTERM stops as its time limit reached now.
+
+    Ctrl-C is ours (:mod:`cachetraj.interrupt`): SCIP's own handler would print to stdout
+    and keep the signal from the rest of the program.
+    """
+    scip.setBoolParam("misc/catchctrlc", False)
+    if interrupt.requested():
+        scip.setRealParam("limits/time", 0.0)
+    with interrupt.on_request(scip.interruptSolve):
+        scip.optimize()
 
 
 def _plain_bound(value: float, translation: Translation) -> float | None:
