@@ -68,6 +68,12 @@ def read_table(path: Path, required: Sequence[str]) -> pd.DataFrame:
         raise InputError("empty file; expected a header line", source=source) from None
     except pd.errors.ParserError as error:
         raise InputError(f"not a valid CSV table: {error}".strip(), source=source) from None
+    if not isinstance(frame.index, pd.RangeIndex):
+        # pandas turns the surplus leading fields of longer rows into an index
+        columns = len(frame.columns)
+        raise InputError(
+            f"rows have more fields than the header's {columns} column(s)", source=source
+        )
     frame.columns = [str(name).strip() for name in frame.columns]
     missing = [name for name in required if name not in frame.columns]
     if missing:
