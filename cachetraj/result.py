@@ -75,13 +75,7 @@ class Result:
     @property
     def gap(self) -> float | None:
         """Relative gap ``(bound - score) / bound`` (0 when proven optimal), if bounded."""
-        if self.status == "optimal":
-            return 0.0
-        if self.bound is None or self.status == "infeasible":
-            return None
-        if self.bound <= 1e-9:
-            return 0.0
-        return max(0.0, (self.bound - self.score) / abs(self.bound))
+        return relative_gap(self.status, self.score, self.bound)
 
     @property
     def visited(self) -> int:
@@ -226,3 +220,15 @@ def _plain(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def relative_gap(status: str, score: float, bound: float | None) -> float | None:
+    """``(bound - score) / bound`` of a result: 0 when proven optimal (or the bound is 0),
+    ``None`` without a bound or when infeasible."""
+    if status == "optimal":
+        return 0.0
+    if bound is None or status == "infeasible":
+        return None
+    if bound <= 1e-9:
+        return 0.0
+    return max(0.0, (bound - score) / abs(bound))

@@ -8,7 +8,7 @@ from typing import Any
 
 from cachetraj.fleet.fleet import Fleet
 from cachetraj.instance import Instance
-from cachetraj.result import STATUSES, Result, Status
+from cachetraj.result import STATUSES, Result, Status, relative_gap
 
 
 @dataclass(frozen=True)
@@ -46,13 +46,7 @@ class FleetResult:
     @property
     def gap(self) -> float | None:
         """Relative gap ``(bound - score) / bound`` (0 when proven optimal), if bounded."""
-        if self.status == "optimal":
-            return 0.0
-        if self.bound is None or self.status == "infeasible":
-            return None
-        if self.bound <= 1e-9:
-            return 0.0
-        return max(0.0, (self.bound - self.score) / abs(self.bound))
+        return relative_gap(self.status, self.score, self.bound)
 
     @property
     def visited(self) -> int:
