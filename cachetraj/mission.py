@@ -1,6 +1,8 @@
-"""Flyable missions and maps of a solved tour: QGroundControl, MAVLink, GeoJSON and KML.
+"""Flyable missions and maps of a solved tour, or of a fleet's tours: QGroundControl,
+MAVLink, GeoJSON and KML.
 
-:func:`export_mission` picks the format by the file's extension:
+:func:`export_mission` (one UAV) and :func:`export_fleet_mission` (a fleet) pick the format
+by the file's extension:
 
 ==============  ==========================================================================
 ``.plan``       QGroundControl plan (JSON, ``fileType: "Plan"``): take-off at the start,
@@ -13,6 +15,17 @@
                 length, budget, cache)
 ``.kml``        KML 2.2: the locations as placemarks, the tour as a line at the altitude
 ==============  ==========================================================================
+
+A fleet: a ``.plan`` or ``.waypoints`` file holds one vehicle's mission, so ``NAME.plan``
+becomes one file per UAV, ``NAME.uav1.plan``, ``NAME.uav2.plan``, ... (:func:`fleet_paths`;
+``k`` is the UAV's place in the fleet, the order of ``tours`` in ``--json``), each the
+complete mission of that UAV: its start and end, its speed, its hold times (hover and the
+delivery of its own cache). A UAV whose closed tour visits nothing stays on the ground: its
+mission has the home position and no items. A ``.geojson`` or ``.kml`` file holds the whole
+fleet: one line per UAV (``uav``: 1-based, with its own score, length, budget and cache; an
+idle UAV's line is its start and end) and every location with the ``uav`` that visits it
+and its ``order`` on that tour (``null`` / empty if unvisited; a start or end shared by
+several UAVs names the first of them, the one credited with its score).
 
 Every format needs WGS84 positions (:attr:`Instance.latlon`): locations given as ``lat, lon``,
 or a planar scenario with ``[locations] origin = { lat = ..., lon = ... }``. Coordinates are
@@ -60,16 +73,130 @@ class MissionItem:
     params: tuple[float | None, ...]  # None: "unset" (NaN in MAVLink, null in a QGC plan)
 
 
+@dataclass(frozen=True)
+class Flight:
+    """One UAV's tour as the writers need it (built by :func:`flight_of` or
+    :func:`fleet_flights`)."""
+
+    stops: tuple[int, ...]  # instance indices, start to end
+    hold_min: np.ndarray  # minutes it stays at each location it visits
+    speed_kmh: float | None  # its cruise speed (None: the instance has none)
+    closed: bool  # returns to its start
+    home: int  # index of its take-off location
+    line: dict[str, Any]  # properties of its tour line on a map
+    grounded: bool = False  # a fleet's UAV with nothing to visit: no mission items
+
+
+@dataclass(frozen=True)
+class MapData:
+    """What a GeoJSON or KML map shows: the flights and who visits each location."""
+
+    title: str
+    description: str
+    value: str  # "score" or "demand": what a location's score is
+    flights: tuple[Flight, ...]
+    visits: dict[int, tuple[int, int]]  # location index -> (flight, position on its tour)
+    idle_hold_min: np.ndarray  # stop minutes shown at a location no flight visits
+    starts: frozenset[int]
+    ends: frozenset[int]
+    numbered: bool = False  # a fleet's map: the 1-based ``uav`` on points and lines
+
+
 def stop_minutes(instance: Instance, result: Result, catalogue: Any = None) -> np.ndarray:
     """Minutes the UAV stays at each location when it visits: its hover time, plus the
     delivery of the cached files it requests when the catalogue has a link rate."""
+    return hold_minutes(instance, result.cache, catalogue)
+
+
+def hold_minutes(instance: Instance, cache: Any, catalogue: Any = None) -> np.ndarray:
+    """Minutes a UAV carrying ``cache`` (file ids, or ``None``) stays at each location it
+    visits: the hover time, plus the delivery of the cached files the location requests
+    when the catalogue has a link rate."""
     hover = getattr(instance.metric, "hover", None)
     minutes = np.zeros(instance.n) if hover is None else np.asarray(hover, dtype=float).copy()
-    if catalogue is not None and catalogue.has_delivery and result.cache:
+    if catalogue is not None and catalogue.has_delivery and cache:
         on_board = np.zeros(catalogue.n_files)
-        on_board[[catalogue.file_index(file) for file in result.cache]] = 1.0
+        on_board[[catalogue.file_index(file) for file in cache]] = 1.0
         minutes += np.asarray(catalogue.delivery_minutes @ on_board, dtype=float).ravel()
     return minutes
+
+
+def flight_of(instance: Instance, result: Result, catalogue: Any = None, **line: Any) -> Flight:
+    """The flight of a single-UAV result; ``line`` adds to its map line's properties."""
+    properties = {
+        "kind": "tour",
+        "name": instance.name,
+        "method": result.method,
+        "status": result.status,
+        "score": result.score,
+        "length": result.length,
+        "budget": instance.budget,
+        **line,
+        "tour": [_json_id(location) for location in result.tour],
+    }
+    if result.cache is not None:
+        properties["cache"] = [_json_id(item) for item in result.cache]
+    return Flight(
+        stops=tuple(instance.index(location) for location in result.tour),
+        hold_min=stop_minutes(instance, result, catalogue),
+        speed_kmh=_speed_kmh(instance),
+        closed=instance.closed,
+        home=instance.start,
+        line=properties,
+    )
+
+
+def fleet_flights(
+    instance: Instance, fleet: Any, result: Any, catalogue: Any = None, **line: Any
+) -> tuple[Flight, ...]:
+    """One flight per UAV of a fleet result (:class:`cachetraj.fleet.FleetResult`; ``fleet``
+    a :class:`cachetraj.fleet.Fleet`): the UAV's own start, end, speed and hold times (its
+    own cache); ``line`` adds to every map line's properties."""
+    visits = fleet_visits(instance, result.tours)
+    flights = []
+    for k, (uav, tour) in enumerate(zip(fleet.uavs, result.tours, strict=False)):
+        cache = None if result.caches is None else result.caches[k]
+        properties = {
+            "kind": "tour",
+            "uav": k + 1,
+            "name": uav.name or f"uav{k + 1}",
+            "instance": instance.name,
+            "method": result.method,
+            "status": result.status,
+            "score": _credited_score(instance, visits, k, cache, catalogue),
+            "length": result.lengths[k],
+            "budget": uav.budget,
+            **line,
+            "tour": [_json_id(location) for location in tour],
+        }
+        if cache is not None:
+            properties["cache"] = [_json_id(item) for item in cache]
+        speed = _speed_kmh(instance)
+        stops = tuple(instance.index(location) for location in tour)
+        flights.append(
+            Flight(
+                stops=stops,
+                hold_min=hold_minutes(instance, cache, catalogue),
+                speed_kmh=None if speed is None else speed * uav.speed,
+                closed=uav.closed,
+                home=uav.start,
+                line=properties,
+                # nothing to visit and back where it started: it need not take off
+                grounded=uav.closed and len(stops) <= 2,
+            )
+        )
+    return tuple(flights)
+
+
+def fleet_visits(instance: Instance, tours: Sequence[Sequence[Any]]) -> dict[int, tuple[int, int]]:
+    """Location index -> (UAV, position on its tour) of the first UAV (fleet order) whose
+    tour passes there: the one visiting it, or, for a shared start or end, the one credited
+    with its score."""
+    visits: dict[int, tuple[int, int]] = {}
+    for k, tour in enumerate(tours):
+        for position, location in enumerate(tour):
+            visits.setdefault(instance.index(location), (k, position))
+    return visits
 
 
 def mission_items(
@@ -77,11 +204,16 @@ def mission_items(
 ) -> list[MissionItem]:
     """The mission of a tour: take-off, cruise speed, the visited locations (each held for
     its :func:`stop_minutes`), return or land."""
-    latlon = _latlon(instance)
-    stops = [instance.index(location) for location in result.tour]
+    return flight_items(_latlon(instance), flight_of(instance, result, catalogue), altitude_m)
+
+
+def flight_items(latlon: np.ndarray, flight: Flight, altitude_m: float) -> list[MissionItem]:
+    """The mission of one flight (none for a grounded one)."""
+    stops = flight.stops
     if len(stops) < 2:
         raise InputError("no tour to export (nothing fits the budget)", field="--export")
-    hold = stop_minutes(instance, result, catalogue)
+    if flight.grounded:
+        return []
     start, end = latlon[stops[0]], latlon[stops[-1]]
     items = [
         MissionItem(
@@ -90,13 +222,12 @@ def mission_items(
             (0.0, 0.0, 0.0, None, start[0], start[1], altitude_m),
         )
     ]
-    speed_kmh = getattr(instance.metric.flight, "speed_kmh", None)
-    if speed_kmh is not None:
+    if flight.speed_kmh is not None:
         # param1 1: ground speed; param3 -1: throttle unchanged
-        speed = (1.0, speed_kmh / 3.6, -1.0, 0.0, 0.0, 0.0, 0.0)
+        speed = (1.0, flight.speed_kmh / 3.6, -1.0, 0.0, 0.0, 0.0, 0.0)
         items.append(MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, speed))
     for k in stops[1:-1]:
-        hold_s = 60.0 * float(hold[k])
+        hold_s = 60.0 * float(flight.hold_min[k])
         items.append(
             MissionItem(
                 MAV_CMD_NAV_WAYPOINT,
@@ -104,7 +235,7 @@ def mission_items(
                 (hold_s, 0.0, 0.0, None, latlon[k][0], latlon[k][1], altitude_m),
             )
         )
-    if instance.closed:
+    if flight.closed:
         items.append(MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, (0.0,) * 7))
     else:
         items.append(
@@ -117,12 +248,17 @@ def mission_items(
     return items
 
 
+# -- missions: one flight per file ----------------------------------------------------------
 def write_plan(handle: IO[str], instance: Instance, result: Result, **options: Any) -> None:
     """A QGroundControl ``.plan`` file (JSON, ``fileType: "Plan"``, mission version 2)."""
-    altitude = options["altitude_m"]
+    flight = flight_of(instance, result, options.get("catalogue"))
+    plan_flight(handle, _latlon(instance), flight, options["altitude_m"])
+
+
+def plan_flight(handle: IO[str], latlon: np.ndarray, flight: Flight, altitude_m: float) -> None:
+    """One flight as a QGroundControl ``.plan`` file."""
     items = []
-    items_of = mission_items(instance, result, altitude, options.get("catalogue"))
-    for number, item in enumerate(items_of, start=1):
+    for number, item in enumerate(flight_items(latlon, flight, altitude_m), start=1):
         entry: dict[str, Any] = {
             "autoContinue": True,
             "command": item.command,
@@ -135,9 +271,8 @@ def write_plan(handle: IO[str], instance: Instance, result: Result, **options: A
             entry.update({"AMSLAltAboveTerrain": None, "Altitude": item.params[6]})
             entry["AltitudeMode"] = 1  # relative to home
         items.append(entry)
-    home = _latlon(instance)[instance.start]
-    speed_kmh = getattr(instance.metric.flight, "speed_kmh", None)
-    cruise = 15.0 if speed_kmh is None else speed_kmh / 3.6
+    home = latlon[flight.home]
+    cruise = 15.0 if flight.speed_kmh is None else flight.speed_kmh / 3.6
     plan = {
         "fileType": "Plan",
         "geoFence": {"circles": [], "polygons": [], "version": 2},
@@ -161,10 +296,17 @@ def write_plan(handle: IO[str], instance: Instance, result: Result, **options: A
 
 def write_waypoints(handle: IO[str], instance: Instance, result: Result, **options: Any) -> None:
     """A MAVLink waypoint list, ``QGC WPL 110``: item 0 is the home position."""
-    home = _latlon(instance)[instance.start]
+    flight = flight_of(instance, result, options.get("catalogue"))
+    waypoints_flight(handle, _latlon(instance), flight, options["altitude_m"])
+
+
+def waypoints_flight(
+    handle: IO[str], latlon: np.ndarray, flight: Flight, altitude_m: float
+) -> None:
+    """One flight as a MAVLink waypoint list (``QGC WPL 110``)."""
+    home = latlon[flight.home]
     rows = [(1, MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, (0, 0, 0, 0, *home, 0)))]
-    items = mission_items(instance, result, options["altitude_m"], options.get("catalogue"))
-    rows += [(0, item) for item in items]
+    rows += [(0, item) for item in flight_items(latlon, flight, altitude_m)]
     handle.write("QGC WPL 110\n")
     for seq, (current, item) in enumerate(rows):
         params = [0.0 if value is None else float(value) for value in item.params]
@@ -172,43 +314,78 @@ def write_waypoints(handle: IO[str], instance: Instance, result: Result, **optio
         handle.write("\t".join(map(str, fields)) + "\n")
 
 
+# -- maps: every flight in one file ---------------------------------------------------------
+def map_of(instance: Instance, result: Result, catalogue: Any = None, **line: Any) -> MapData:
+    """The map of a single-UAV result."""
+    flight = flight_of(instance, result, catalogue, **line)
+    visits = {k: (0, position) for k, position in _order(instance, result).items()}
+    return MapData(
+        title=instance.name or "cachetraj tour",
+        description=f"{result.method}: score {result.score:.6g}, length {result.length:.6g} "
+        f"of {instance.budget:.6g} ({result.status})",
+        value="demand" if result.cache is not None or catalogue is not None else "score",
+        flights=(flight,),
+        visits=visits,
+        idle_hold_min=flight.hold_min,  # as if it visited, with its cache
+        starts=frozenset({instance.start}),
+        ends=frozenset({instance.end}),
+    )
+
+
+def fleet_map(
+    instance: Instance, fleet: Any, result: Any, catalogue: Any = None, **line: Any
+) -> MapData:
+    """The map of a fleet result: one line per UAV."""
+    flights = fleet_flights(instance, fleet, result, catalogue, **line)
+    return MapData(
+        title=instance.name or "cachetraj tours",
+        description=f"{result.method}: score {result.score:.6g}, {fleet.size} UAVs "
+        f"({result.status})",
+        value="demand" if result.caches is not None or catalogue is not None else "score",
+        flights=flights,
+        visits=fleet_visits(instance, result.tours),
+        idle_hold_min=hold_minutes(instance, None, catalogue),  # no UAV's cache
+        starts=frozenset(uav.start for uav in fleet.uavs),
+        ends=frozenset(uav.end for uav in fleet.uavs),
+        numbered=True,
+    )
+
+
 def write_geojson(handle: IO[str], instance: Instance, result: Result, **options: Any) -> None:
     """An RFC 7946 ``FeatureCollection``: the locations as points, the tour as a line."""
+    altitude = options["altitude_m"]
+    drawn = map_of(instance, result, options.get("catalogue"), altitude_m=altitude)
+    geojson_map(handle, instance, drawn)
+
+
+def geojson_map(handle: IO[str], instance: Instance, drawn: MapData) -> None:
+    """A map as an RFC 7946 ``FeatureCollection``."""
     latlon = _latlon(instance)
-    catalogue = options.get("catalogue")
-    value = "demand" if result.cache is not None or catalogue is not None else "score"
-    order = _order(instance, result)
     hover = getattr(instance.metric, "hover", None)
-    stay = stop_minutes(instance, result, catalogue)
     features = []
     for k, location in enumerate(instance.ids):
+        flight, order = drawn.visits.get(k, (None, None))
         properties = {
             "id": _json_id(location),
-            value: float(instance.scores[k]),
-            "visited": k in order,
-            "order": order.get(k),
-            "role": "start" if k == instance.start else "end" if k == instance.end else "location",
-            "hover_min": 0.0 if hover is None else float(hover[k]),
-            "stop_min": float(stay[k]),  # hover, plus delivery of the cached files requested
+            drawn.value: float(instance.scores[k]),
+            "visited": flight is not None,
         }
+        if drawn.numbered:
+            properties["uav"] = None if flight is None else flight + 1
+        properties.update(
+            {
+                "order": order,
+                "role": _role(drawn, k),
+                "hover_min": 0.0 if hover is None else float(hover[k]),
+                # hover, plus delivery of the cached files requested
+                "stop_min": float(_hold(drawn, k)),
+            }
+        )
         features.append(_feature("Point", _lonlat(latlon[k]), properties))
-    stops = [instance.index(location) for location in result.tour]
-    tour = {
-        "kind": "tour",
-        "name": instance.name,
-        "method": result.method,
-        "status": result.status,
-        "score": result.score,
-        "length": result.length,
-        "budget": instance.budget,
-        "altitude_m": options["altitude_m"],
-        "tour": [_json_id(location) for location in result.tour],
-    }
-    if result.cache is not None:
-        tour["cache"] = [_json_id(item) for item in result.cache]
-    if len(stops) >= 2:
-        line = [_lonlat(latlon[k]) for k in stops]
-        features.append(_feature("LineString", line, tour))
+    for flight in drawn.flights:
+        if len(flight.stops) >= 2:
+            line = [_lonlat(latlon[k]) for k in flight.stops]
+            features.append(_feature("LineString", line, flight.line))
     collection = {"type": "FeatureCollection", "features": features}
     json.dump(json_safe(collection), handle, indent=1, allow_nan=False)
     handle.write("\n")
@@ -216,9 +393,17 @@ def write_geojson(handle: IO[str], instance: Instance, result: Result, **options
 
 def write_kml(handle: IO[str], instance: Instance, result: Result, **options: Any) -> None:
     """KML 2.2: a placemark per location (with its data), the tour as a ``LineString``."""
+    drawn = map_of(instance, result, options.get("catalogue"))
+    kml_map(handle, instance, drawn, options["altitude_m"])
+
+
+#: Properties of a fleet's tour line that its KML placemark carries as data.
+KML_LINE_DATA = ("uav", "score", "length", "budget", "cache")
+
+
+def kml_map(handle: IO[str], instance: Instance, drawn: MapData, altitude_m: float) -> None:
+    """A map as KML 2.2: a placemark per location (with its data), a line per flight."""
     latlon = _latlon(instance)
-    altitude = options["altitude_m"]
-    order = _order(instance, result)
     namespace = "http://www.opengis.net/kml/2.2"
     ElementTree.register_namespace("", namespace)
 
@@ -228,36 +413,41 @@ def write_kml(handle: IO[str], instance: Instance, result: Result, **options: An
             node.text = str(text)
         return node
 
+    def data(parent, pairs):
+        block = element(parent, "ExtendedData")
+        for key, value in pairs:
+            entry = element(block, "Data")
+            entry.set("name", key)
+            element(entry, "value", value)
+
     root = ElementTree.Element(f"{{{namespace}}}kml")
     document = element(root, "Document")
-    element(document, "name", instance.name or "cachetraj tour")
-    element(
-        document,
-        "description",
-        f"{result.method}: score {result.score:.6g}, length {result.length:.6g} of "
-        f"{instance.budget:.6g} ({result.status})",
-    )
+    element(document, "name", drawn.title)
+    element(document, "description", drawn.description)
     for k, location in enumerate(instance.ids):
         placemark = element(document, "Placemark")
         element(placemark, "name", location)
-        data = element(placemark, "ExtendedData")
-        for key, value in (
+        flight, order = drawn.visits.get(k, (None, ""))
+        pairs = [
             ("score", f"{float(instance.scores[k]):.10g}"),
-            ("visited", "true" if k in order else "false"),
-            ("order", order.get(k, "")),
-        ):
-            entry = element(data, "Data")
-            entry.set("name", key)
-            element(entry, "value", value)
+            ("visited", "false" if flight is None else "true"),
+        ]
+        if drawn.numbered:
+            pairs.append(("uav", "" if flight is None else flight + 1))
+        data(placemark, [*pairs, ("order", order)])
         point = element(placemark, "Point")
         element(point, "coordinates", _kml_point(latlon[k], 0.0))
-    stops = [instance.index(location) for location in result.tour]
-    if len(stops) >= 2:
+    for flight in drawn.flights:
+        if len(flight.stops) < 2:
+            continue
         placemark = element(document, "Placemark")
-        element(placemark, "name", "tour")
+        element(placemark, "name", flight.line["name"] if drawn.numbered else "tour")
+        if drawn.numbered:
+            data(placemark, [(key, _kml_value(flight.line.get(key))) for key in KML_LINE_DATA])
         line = element(placemark, "LineString")
         element(line, "altitudeMode", "relativeToGround")
-        element(line, "coordinates", " ".join(_kml_point(latlon[k], altitude) for k in stops))
+        points = " ".join(_kml_point(latlon[k], altitude_m) for k in flight.stops)
+        element(line, "coordinates", points)
     ElementTree.indent(root)
     handle.write('<?xml version="1.0" encoding="UTF-8"?>\n')
     handle.write(ElementTree.tostring(root, encoding="unicode"))
@@ -272,6 +462,9 @@ EXPORTS: dict[str, Callable[..., None]] = {
     ".kml": write_kml,
 }
 
+#: Formats that hold one vehicle's mission: a fleet writes one file per UAV.
+ONE_VEHICLE = (".plan", ".waypoints")
+
 
 def check_export(path: str | Path, instance: Instance, *, source: str | None = None) -> None:
     """Refuse, before any solve, an export of unknown format or without WGS84 positions.
@@ -285,6 +478,16 @@ def check_export(path: str | Path, instance: Instance, *, source: str | None = N
             source=str(path),
         )
     _latlon(instance, source)
+
+
+def fleet_paths(path: str | Path, size: int) -> list[Path]:
+    """The files a fleet of ``size`` UAVs writes for ``path``: ``NAME.uav1.plan``, ...,
+    ``NAME.uavK.plan`` beside ``NAME.plan`` (and so for ``.waypoints``: one vehicle's
+    mission per file); ``path`` itself for a map (``.geojson``, ``.kml``)."""
+    path = Path(path)
+    if path.suffix.lower() not in ONE_VEHICLE:
+        return [path]
+    return [path.with_name(f"{path.stem}.uav{k}{path.suffix}") for k in range(1, size + 1)]
 
 
 def export_mission(
@@ -306,12 +509,62 @@ def export_mission(
     """
     path = Path(path)
     check_export(path, instance)
-    if not (math.isfinite(altitude_m) and altitude_m > 0):
-        raise InputError(f"must be a positive number, got {altitude_m!r}", field="altitude_m")
+    _check_altitude(altitude_m)
     writer = EXPORTS[path.suffix.lower()]
     with open_output(path, force) as handle:
         writer(handle, instance, result, altitude_m=altitude_m, catalogue=catalogue)
     return path
+
+
+def export_fleet_mission(
+    path: str | Path,
+    instance: Instance,
+    fleet: Any,
+    result: Any,
+    *,
+    altitude_m: float = DEFAULT_ALTITUDE_M,
+    catalogue: Any = None,
+    force: bool = False,
+) -> list[Path]:
+    """Write a fleet result's tours (``fleet``: a :class:`cachetraj.fleet.Fleet`,
+    ``result``: its :class:`cachetraj.fleet.FleetResult`) as missions or a map, the format
+    chosen by ``path``'s extension: one ``.plan`` or ``.waypoints`` file per UAV
+    (:func:`fleet_paths`), or one ``.geojson`` or ``.kml`` file of every UAV.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    Raises
+    ------
+    InputError
+        For an unknown extension, an instance without WGS84 positions, no tours (an
+        infeasible result) for a mission, a non-positive altitude, or an existing file
+        without ``force``.
+    """
+    path = Path(path)
+    check_export(path, instance)
+    _check_altitude(altitude_m)
+    suffix = path.suffix.lower()
+    if suffix == ".geojson" or suffix == ".kml":
+        drawn = fleet_map(instance, fleet, result, catalogue, altitude_m=altitude_m)
+        with open_output(path, force) as handle:
+            if suffix == ".geojson":
+                geojson_map(handle, instance, drawn)
+            else:
+                kml_map(handle, instance, drawn, altitude_m)
+        return [path]
+    if not result.tours:
+        raise InputError("no tour to export (nothing fits the budget)", field="--export")
+    writer = plan_flight if suffix == ".plan" else waypoints_flight
+    latlon = _latlon(instance)
+    paths = fleet_paths(path, fleet.size)
+    flights = fleet_flights(instance, fleet, result, catalogue)
+    for target, flight in zip(paths, flights, strict=True):
+        with open_output(target, force) as handle:
+            writer(handle, latlon, flight, altitude_m)
+    return paths
 
 
 # -- pieces ---------------------------------------------------------------------------------
@@ -324,6 +577,48 @@ def _latlon(instance: Instance, source: str | None = None) -> np.ndarray:
             field="--export",
         )
     return instance.latlon
+
+
+def _check_altitude(altitude_m: float) -> None:
+    if not (math.isfinite(altitude_m) and altitude_m > 0):
+        raise InputError(f"must be a positive number, got {altitude_m!r}", field="altitude_m")
+
+
+def _speed_kmh(instance: Instance) -> float | None:
+    return getattr(instance.metric.flight, "speed_kmh", None)
+
+
+def _credited_score(
+    instance: Instance, visits: dict[int, tuple[int, int]], k: int, cache: Any, catalogue: Any
+) -> float:
+    """UAV ``k``'s share of the fleet's score: the locations credited to it, each worth its
+    score, or with a cache the reward that cache earns there (the shares sum to the fleet's
+    score)."""
+    credited = [index for index, (uav, _) in visits.items() if uav == k]
+    values = np.asarray(instance.scores, dtype=float)
+    if cache is not None and catalogue is not None:
+        files = [catalogue.file_index(file) for file in cache]
+        values = np.asarray(catalogue.location_rewards(files), dtype=float).ravel()
+    return float(values[credited].sum()) if credited else 0.0
+
+
+def _role(drawn: MapData, k: int) -> str:
+    return "start" if k in drawn.starts else "end" if k in drawn.ends else "location"
+
+
+def _hold(drawn: MapData, k: int) -> float:
+    """Minutes at location ``k``: those of the flight that visits it."""
+    flight = drawn.visits.get(k, (None, 0))[0]
+    hold = drawn.idle_hold_min if flight is None else drawn.flights[flight].hold_min
+    return hold[k]
+
+
+def _kml_value(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, list):
+        return ", ".join(map(str, value))
+    return f"{value:.10g}" if isinstance(value, float) else str(value)
 
 
 def _order(instance: Instance, result: Result) -> dict[int, int]:
