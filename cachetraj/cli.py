@@ -203,11 +203,14 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
 
 def run_solve(args: argparse.Namespace) -> int:
     """``cachetraj solve``: read, solve, report; outputs are checked before the solve."""
+    from cachetraj.cli_solving import solve_outputs
     from cachetraj.mission import check_export, export_mission
+    from cachetraj.outputs import check_distinct, check_output
 
-    outputs = [path for path in (args.csv, args.plot, *args.export) if path is not None]
-    for path in outputs:
-        _check_output(path, args.force)
+    # the exports are checked once the file is read: a fleet writes other files for them
+    for path in (args.csv, args.plot):
+        if path is not None:
+            check_output(path, args.force)
     if args.plot is not None:
         _check_plot_format(args.plot)
     if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
@@ -231,9 +234,11 @@ def run_solve(args: argparse.Namespace) -> int:
     with interrupt.holding_signals():
         instance, catalogue, unit, altitude, fleet = _load(args.path)
     if fleet is not None:  # a scenario with a [fleet] table or [[uav]] tables
-        return run_fleet_solve(args, instance, fleet, catalogue, unit)
+        return run_fleet_solve(args, instance, fleet, catalogue, unit, altitude)
     with interrupt.holding_signals():
+        check_distinct(solve_outputs(args, [(path, "--export") for path in args.export]))
         for path in args.export:
+            check_output(path, args.force)
             check_export(path, instance, source=str(args.path))
         if args.budget is not None:
             instance = instance.with_budget(_budget(args.budget))
@@ -335,15 +340,6 @@ def _check_method(args: argparse.Namespace, methods: Any, engines: Any, options:
     methods.check_options(args.method, options, field="--engine")
     if args.engine is not None:
         engines.check(args.engine, field="--engine")
-
-
-def _check_output(path: Path, force: bool) -> None:
-    if path.is_dir():
-        raise InputError("is a directory", source=str(path))
-    if path.exists() and not force:
-        raise InputError("exists; pass --force to overwrite it", source=str(path))
-    if not path.parent.is_dir():
-        raise InputError(f"folder {str(path.parent)!r} does not exist", source=str(path))
 
 
 def _check_plot_format(path: Path) -> None:

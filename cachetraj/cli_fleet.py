@@ -31,24 +31,27 @@ def run_top_solve(args: argparse.Namespace) -> int:
 
 
 def run_fleet_solve(
-    args: argparse.Namespace, instance: Any, fleet: Any, catalogue: Any = None, unit: str = ""
+    args: argparse.Namespace,
+    instance: Any,
+    fleet: Any,
+    catalogue: Any = None,
+    unit: str = "",
+    altitude: float | None = None,
 ) -> int:
     """Solve ``instance`` for ``fleet`` with ``--method`` and report it (text or ``--json``
     with ``tours`` and ``caches``); with a catalogue by the fleet co-design methods.
 
-    A one-UAV fleet is today's single-UAV solve (:func:`cachetraj.fleet.solve.solve_fleet`),
-    ``--max-iterations`` included; ``--budget`` is every UAV's budget.
+    A one-UAV fleet is today's single-UAV solve (:func:`cachetraj.fleet.solve.solve_fleet`);
+    ``--budget`` is every UAV's budget; ``--max-iterations`` bounds every local search, as
+    for one UAV (:func:`cachetraj.fleet.search.fleet_heuristic`: its rounds); ``--export``
+    writes one mission file per UAV or one map of all (:func:`cachetraj.mission.
+    export_fleet_mission`) at ``altitude`` metres (default the missions' default).
     """
     from cachetraj.fleet.fleet import Fleet
     from cachetraj.fleet.solve import FLEET_CODESIGN_METHODS, FLEET_METHODS
+    from cachetraj.mission import DEFAULT_ALTITUDE_M, export_fleet_mission
 
-    if getattr(args, "export", None):
-        raise InputError("not available for a fleet yet", field="--export")
-    if args.max_iterations is not None and fleet.size > 1:
-        raise InputError(
-            "not available for a fleet of more than one UAV (its search stops by --time-limit)",
-            field="--max-iterations",
-        )
+    _check_exports(args, instance, fleet)
     if args.budget is not None:
         if not (math.isfinite(args.budget) and args.budget >= 0):
             raise InputError(
@@ -90,7 +93,39 @@ def run_fleet_solve(
         write_tours_csv(args.csv, instance, result.tours, names, speeds, force=args.force)
     if args.plot is not None:
         _write_plot(args.plot, instance, fleet, result, catalogue, names)
+    for path in getattr(args, "export", None) or []:
+        export_fleet_mission(
+            path,
+            instance,
+            fleet,
+            result,
+            altitude_m=DEFAULT_ALTITUDE_M if altitude is None else altitude,
+            catalogue=catalogue,
+            force=args.force,
+        )
     return interrupt.INTERRUPTED if stop.requested else 0
+
+
+def _check_exports(args: argparse.Namespace, instance: Any, fleet: Any) -> None:
+    """Refuse, before the solve, an ``--export`` of unknown format or without map positions,
+    or any file it writes (one per UAV for a mission: :func:`cachetraj.mission.fleet_paths`)
+    that exists without ``--force`` or is another output's too."""
+    from cachetraj.cli_solving import solve_outputs
+    from cachetraj.mission import check_export, fleet_paths
+    from cachetraj.outputs import check_distinct, check_output
+
+    exports = []
+    for path in getattr(args, "export", None) or []:
+        check_export(path, instance, source=str(args.path))
+        written = fleet_paths(path, fleet.size)
+        for k, target in enumerate(written, start=1):
+            if target == path:  # a map of the whole fleet, written as given
+                check_output(target, args.force)
+            else:
+                why = f"the mission of UAV {k} of {path.name}"
+                check_output(target, args.force, field="--export", written_for=why)
+        exports += [(target, "--export") for target in written]
+    check_distinct(solve_outputs(args, exports))
 
 
 def _write_plot(

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 from collections.abc import Iterator
+from pathlib import Path
 
 from cachetraj import interrupt
 from cachetraj.outputs import solver_output_to_stderr
@@ -23,3 +25,12 @@ def solving(max_iterations: int | None) -> Iterator[interrupt.Stop]:
         work_limit(max_iterations),
     ):
         yield stop
+
+
+def solve_outputs(
+    args: argparse.Namespace, exports: list[tuple[Path, str]]
+) -> list[tuple[Path, str]]:
+    """Every file ``solve`` writes, as ``(path, option)``: ``--csv``, ``--plot``, then
+    ``exports`` (the files of the ``--export`` paths)."""
+    given = [(args.csv, "--csv"), (args.plot, "--plot")]
+    return [(path, option) for path, option in given if path is not None] + exports

@@ -21,6 +21,41 @@ def open_output(path: Path, force: bool, *, newline: str | None = None) -> IO[st
         raise InputError("exists; pass --force to overwrite it", source=str(path)) from None
 
 
+def check_output(
+    path: Path, force: bool, *, field: str | None = None, written_for: str = ""
+) -> None:
+    """Refuse, before a solve, an output ``path`` that is a folder, exists (without
+    ``force``) or lies in a missing folder; ``written_for`` says, in the message, what the
+    file is written for when it is not the path given (e.g. one UAV's file of a fleet)."""
+    why = f" ({written_for})" if written_for else ""
+    if path.is_dir():
+        raise InputError(f"is a directory{why}", source=str(path), field=field)
+    if path.exists() and not force:
+        raise InputError(
+            f"exists{why}; pass --force to overwrite it", source=str(path), field=field
+        )
+    if not path.parent.is_dir():
+        raise InputError(
+            f"folder {str(path.parent)!r} does not exist{why}", source=str(path), field=field
+        )
+
+
+def check_distinct(outputs: list[tuple[Path, str]]) -> None:
+    """Refuse two outputs of one command to the same file (the second would overwrite the
+    first); ``outputs`` are ``(path, option)`` pairs, e.g. ``(Path("m.kml"), "--export")``."""
+    seen: dict[Path, str] = {}
+    for path, option in outputs:
+        key = path.resolve()
+        if key in seen:
+            both = f"twice by {option}" if seen[key] == option else f"by {seen[key]} and {option}"
+            raise InputError(
+                f"would be written {both}; give each output its own file",
+                source=str(path),
+                field=option,
+            )
+        seen[key] = option
+
+
 def json_safe(value: Any) -> Any:
     """``value`` with numpy scalars as Python numbers and non-finite floats as ``None``
     (JSON has neither), through dicts, lists and tuples."""

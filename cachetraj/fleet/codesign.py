@@ -245,11 +245,18 @@ def codesign_heuristic(
     exact knapsack of each UAV's cache on its tour, from the shared most-popular cache, for
     ``rounds`` rounds within ``time_limit`` (default 1 s). Between rounds each UAV's cache
     is chosen for its tour's rewards plus :data:`OPTIMISM` times those of the locations no
-    UAV serves yet; the result's caches are the exact knapsacks on its tours."""
+    UAV serves yet; the result's caches are the exact knapsacks on its tours.
+
+    Within :func:`cachetraj.heuristics.ils.work_limit` every round runs and each fleet
+    local search runs that many rounds of moves, whatever the time limit: the result then
+    depends on the seed alone."""
     from cachetraj.fleet.search import fleet_heuristic
+    from cachetraj.heuristics.ils import work_budget
 
     began = time.perf_counter()
     time_limit = 1.0 if time_limit is None else time_limit
+    # under a work limit the rounds do not stop by wall time (only on an interrupt)
+    timed = work_budget() is None
     _check(instance, catalogue)
     weights = _dense(catalogue)
     caps = capacities(fleet, catalogue)
@@ -257,7 +264,7 @@ def codesign_heuristic(
     best, best_value, tours = None, -np.inf, None
     for r in range(rounds):
         left = time_limit - (interrupt.clock() - began)  # -inf once interrupted
-        if left <= 0:
+        if left == -np.inf or (timed and left <= 0):
             break
         scores = np.stack([weights[:, c].sum(axis=1) for c in caches])
         found = fleet_heuristic(

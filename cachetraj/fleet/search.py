@@ -42,7 +42,7 @@ import numpy as np
 from cachetraj import interrupt
 from cachetraj.fleet.fleet import Fleet
 from cachetraj.fleet.result import FleetResult
-from cachetraj.heuristics.ils import warm_up
+from cachetraj.heuristics.ils import warm_up, work_budget
 from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import TourData, nearest
 from cachetraj.instance import BUDGET_TOL, Instance
@@ -186,6 +186,10 @@ def fleet_heuristic(
 ) -> FleetResult:
     """Best fleet tours found within ``time_limit`` seconds (default 1 s) or ``max_rounds``.
 
+    ``max_rounds`` (``None``: until the time limit, or as many as the enclosing
+    :func:`cachetraj.heuristics.ils.work_limit` allows, which then replaces the time limit):
+    rounds of moves; every tour search in them runs a fixed number of iterations, so that
+    the tours then depend on the seed alone, not on the machine or its load.
     ``scores``: one row of scores per UAV (a UAV's own value of each location, e.g. the
     reward its cache earns there; default the instance's scores for all) -- the result's
     ``score`` is then their sum over each UAV's visits plus the ends' instance scores.
@@ -196,6 +200,9 @@ def fleet_heuristic(
     """
     warm_up()
     began = time.perf_counter()
+    if max_rounds is None and work_budget() is not None:
+        # a work limit (--max-iterations): rounds instead of wall time, as for one UAV
+        max_rounds, time_limit = work_budget(), None
     if time_limit is None and max_rounds is None:
         time_limit = 1.0
     deadline = np.inf if time_limit is None else began + time_limit
