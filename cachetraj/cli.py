@@ -173,7 +173,8 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         metavar="N",
         help="run the local search N rounds instead of until the time limit (the same "
-        "answer on any machine); exact solves keep --time-limit",
+        "answer on any machine; a fleet: N rounds of its fleet search); exact solves keep "
+        "--time-limit",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
@@ -187,7 +188,8 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
         help=(
             "write the tour as a mission or map, by extension: .plan (QGroundControl), "
             ".waypoints (QGC WPL 110), .geojson, .kml; needs lat, lon locations or "
-            "[locations] origin (repeatable)"
+            "[locations] origin (repeatable); a fleet writes a .plan or .waypoints file per "
+            "UAV (m.plan: m.uav1.plan, m.uav2.plan, ...) and one map of all its UAVs"
         ),
     )
     parser.add_argument("--force", action="store_true", help="overwrite existing output files")

@@ -123,19 +123,15 @@ def hold_minutes(instance: Instance, cache: Any, catalogue: Any = None) -> np.nd
 
 def flight_of(instance: Instance, result: Result, catalogue: Any = None, **line: Any) -> Flight:
     """The flight of a single-UAV result; ``line`` adds to its map line's properties."""
-    properties = {
-        "kind": "tour",
+    head = {
         "name": instance.name,
         "method": result.method,
         "status": result.status,
         "score": result.score,
         "length": result.length,
         "budget": instance.budget,
-        **line,
-        "tour": [_json_id(location) for location in result.tour],
     }
-    if result.cache is not None:
-        properties["cache"] = [_json_id(item) for item in result.cache]
+    properties = _line_properties(head, result.tour, result.cache, line)
     return Flight(
         stops=tuple(instance.index(location) for location in result.tour),
         hold_min=stop_minutes(instance, result, catalogue),
@@ -156,8 +152,7 @@ def fleet_flights(
     flights = []
     for k, (uav, tour) in enumerate(zip(fleet.uavs, result.tours, strict=False)):
         cache = None if result.caches is None else result.caches[k]
-        properties = {
-            "kind": "tour",
+        head = {
             "uav": k + 1,
             "name": uav.name or f"uav{k + 1}",
             "instance": instance.name,
@@ -166,11 +161,8 @@ def fleet_flights(
             "score": _credited_score(instance, visits, k, cache, catalogue),
             "length": result.lengths[k],
             "budget": uav.budget,
-            **line,
-            "tour": [_json_id(location) for location in tour],
         }
-        if cache is not None:
-            properties["cache"] = [_json_id(item) for item in cache]
+        properties = _line_properties(head, tour, cache, line)
         speed = _speed_kmh(instance)
         stops = tuple(instance.index(location) for location in tour)
         flights.append(
@@ -211,7 +203,7 @@ def flight_items(latlon: np.ndarray, flight: Flight, altitude_m: float) -> list[
     """The mission of one flight (none for a grounded one)."""
     stops = flight.stops
     if len(stops) < 2:
-        raise InputError("no tour to export (nothing fits the budget)", field="--export")
+        raise _no_tour()
     if flight.grounded:
         return []
     start, end = latlon[stops[0]], latlon[stops[-1]]
@@ -556,7 +548,7 @@ def export_fleet_mission(
                 kml_map(handle, instance, drawn, altitude_m)
         return [path]
     if not result.tours:
-        raise InputError("no tour to export (nothing fits the budget)", field="--export")
+        raise _no_tour()
     writer = plan_flight if suffix == ".plan" else waypoints_flight
     latlon = _latlon(instance)
     paths = fleet_paths(path, fleet.size)
@@ -577,6 +569,21 @@ def _latlon(instance: Instance, source: str | None = None) -> np.ndarray:
             field="--export",
         )
     return instance.latlon
+
+
+def _line_properties(
+    head: dict[str, Any], tour: Sequence[Any], cache: Any, line: dict[str, Any]
+) -> dict[str, Any]:
+    """A tour line's properties: ``kind``, ``head``, ``line`` (e.g. the altitude), the tour's
+    ids and, with a cache, its file ids."""
+    properties = {"kind": "tour", **head, **line, "tour": [_json_id(i) for i in tour]}
+    if cache is not None:
+        properties["cache"] = [_json_id(item) for item in cache]
+    return properties
+
+
+def _no_tour() -> InputError:
+    return InputError("no tour to export (nothing fits the budget)", field="--export")
 
 
 def _check_altitude(altitude_m: float) -> None:

@@ -10,6 +10,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 import pytest
+from test_fleet_scenario import _result  # a FleetResult of a --json record
 
 from cachetraj.cli import main
 from cachetraj.fleet.check import check_fleet_result
@@ -362,8 +363,13 @@ def test_max_iterations_makes_fleet_codesign_reproducible(capsys, method):
     assert reward == pytest.approx(records[0]["score"])
 
 
-def _result(record: dict) -> FleetResult:
-    keys = ("method", "status", "score", "bound", "runtime_s", "caches")
-    fields = {key: record[key] for key in keys}
-    tours = tuple(tuple(tour) for tour in record["tours"])
-    return FleetResult(tours=tours, lengths=tuple(record["lengths"]), **fields)
+def test_a_fleet_of_one_still_names_its_uav(tmp_path, capsys):
+    # the naming follows the scenario (a fleet), not the count: scripts need no special case
+    one = '[uav]\nspeed_kmh = 40.0\nbudget_min = 6.0\nhover_min = 0.5\nstart = "base"\n'
+    path = scenario(tmp_path, one + '[fleet]\ncount = 1\n[locations]\nfile = "p.csv"\n')
+    status, out, err = run(capsys, "solve", path, "--json", "--export", tmp_path / "one.plan")
+    assert status == 0, err
+    tour = json.loads(out)["tours"][0]
+    items = json.loads((tmp_path / "one.uav1.plan").read_text())["mission"]["items"]
+    assert len([item for item in items if item["command"] == 16]) == len(tour) - 2 > 0
+    assert not (tmp_path / "one.plan").exists()
