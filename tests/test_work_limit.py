@@ -82,3 +82,17 @@ def test_joint_under_a_work_limit_depends_on_the_seed_alone():
         again = solve_caching(instance, catalogue, method="joint", seed=4, time_limit=5.0)
     assert first.stats["rounds"] == again.stats["rounds"] == 15
     assert (first.tour, first.cache) == (again.tour, again.cache)
+
+
+def test_the_fleet_heuristic_under_a_work_limit_depends_on_the_seed_alone():
+    from cachetraj.fleet import Fleet, check_fleet_result
+    from cachetraj.fleet.search import fleet_heuristic
+
+    instance = paper_instance(40, budget_min=3.0, seed=5)
+    fleet = Fleet.identical(instance, 2)
+    with work_limit(25):
+        first = fleet_heuristic(instance, fleet, time_limit=0.001, seed=3)
+        again = fleet_heuristic(instance, fleet, time_limit=5.0, seed=3)
+    assert first.stats["rounds"] == again.stats["rounds"] == 25
+    assert first.tours == again.tours
+    check_fleet_result(instance, fleet, first)
