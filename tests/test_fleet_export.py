@@ -11,6 +11,7 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 from test_fleet_scenario import _result  # a FleetResult of a --json record
+from test_mission import delivery_seconds
 
 from cachetraj.cli import main
 from cachetraj.fleet.check import check_fleet_result
@@ -225,26 +226,16 @@ def test_hold_times_are_hover_and_delivery_of_each_uavs_cache(tmp_path):
     result = FleetResult.from_indices(
         instance, fleet, indices, method="m", status="feasible", caches=caches
     )
-    sizes = {r.split(",")[0]: float(r.split(",")[1]) for r in _rows(tmp_path, "files")}
-    demand = {r.split(",")[0]: float(r.split(",")[3]) for r in _rows(tmp_path, "locations")}
-    for k, path in enumerate(
-        export_fleet_mission(tmp_path / "c.plan", instance, fleet, result, catalogue=catalogue)
-    ):
-        wanted: dict[str, float] = {}
-        for row in _rows(tmp_path, "popularity"):
-            location, file, probability = row.split(",")
-            if file in caches[k]:
-                megabits = demand[location] * float(probability) * sizes[file] * 8.0
-                wanted[location] = wanted.get(location, 0.0) + megabits / 10.0  # seconds
+    written = export_fleet_mission(
+        tmp_path / "c.plan", instance, fleet, result, catalogue=catalogue
+    )
+    for k, path in enumerate(written):
+        wanted = delivery_seconds(tmp_path, caches[k], rate_mbps=10.0)
         items = json.loads(path.read_text())["mission"]["items"]
         holds = [item["params"][0] for item in items if item["command"] == 16]
         assert any(wanted.get(location, 0.0) > 0 for location in tours[k][1:-1])
         expected = [6.0 + wanted.get(location, 0.0) for location in tours[k][1:-1]]
         assert holds == pytest.approx(expected)
-
-
-def _rows(folder: Path, name: str) -> list[str]:
-    return (folder / f"codesign-{name}.csv").read_text().splitlines()[1:]
 
 
 def test_codesign_map_through_the_cli(tmp_path, capsys):

@@ -245,23 +245,30 @@ def test_plan_holds_hover_and_delivery(capsys, tmp_path):
     status, out, _ = run(capsys, "solve", path, "--json", "--export", tmp_path / "m.plan")
     assert status == 0
     record = json.loads(out)
-    sizes = {
-        row.split(",")[0]: float(row.split(",")[1])
-        for row in (tmp_path / "codesign-files.csv").read_text().split()[1:]
-    }
-    demand = {
-        row.split(",")[0]: float(row.split(",")[3])
-        for row in (tmp_path / "codesign-locations.csv").read_text().splitlines()[1:]
-    }
-    wanted: dict[str, float] = {}
-    for row in (tmp_path / "codesign-popularity.csv").read_text().split()[1:]:
-        location, file, probability = row.split(",")
-        if file in record["cache"]:
-            megabits = demand[location] * float(probability) * sizes[file] * 8.0
-            wanted[location] = wanted.get(location, 0.0) + megabits / 10.0  # seconds
+    wanted = delivery_seconds(tmp_path, record["cache"], rate_mbps=10.0)
     items = json.loads((tmp_path / "m.plan").read_text())["mission"]["items"]
     holds = [item["params"][0] for item in items if item["command"] == 16]
     visited = record["tour"][1:-1]
     assert len(holds) == len(visited) and any(wanted.get(k, 0) > 0 for k in visited)
     for location, hold in zip(visited, holds, strict=True):
         assert hold == pytest.approx(6.0 + wanted.get(location, 0.0))
+
+
+def delivery_seconds(folder: Path, cache, rate_mbps: float) -> dict[str, float]:
+    """Seconds to deliver, at each location, the files of ``cache`` it requests, recomputed
+    from the codesign CSV files in ``folder`` (sizes in MB)."""
+    sizes = {
+        row.split(",")[0]: float(row.split(",")[1])
+        for row in (folder / "codesign-files.csv").read_text().split()[1:]
+    }
+    demand = {
+        row.split(",")[0]: float(row.split(",")[3])
+        for row in (folder / "codesign-locations.csv").read_text().splitlines()[1:]
+    }
+    wanted: dict[str, float] = {}
+    for row in (folder / "codesign-popularity.csv").read_text().split()[1:]:
+        location, file, probability = row.split(",")
+        if file in cache:
+            megabits = demand[location] * float(probability) * sizes[file] * 8.0
+            wanted[location] = wanted.get(location, 0.0) + megabits / rate_mbps
+    return wanted
