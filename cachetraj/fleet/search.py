@@ -190,6 +190,7 @@ def fleet_heuristic(
     :func:`cachetraj.heuristics.ils.work_limit` allows, which then replaces the time limit):
     rounds of moves; every tour search in them runs a fixed number of iterations, so that
     the tours then depend on the seed alone, not on the machine or its load.
+
     ``scores``: one row of scores per UAV (a UAV's own value of each location, e.g. the
     reward its cache earns there; default the instance's scores for all) -- the result's
     ``score`` is then their sum over each UAV's visits plus the ends' instance scores.
