@@ -104,3 +104,16 @@ def test_per_uav_capacities_and_bad_caches():
     assert exact.score == pytest.approx(brute.score)
     with pytest.raises(TourError, match="over its capacity"):
         codesign_reward(instance, fleet, catalogue, brute.tours, [catalogue.files[:3]] * 2)
+
+
+def test_heuristic_interrupted_before_its_first_round_returns_a_checked_pair():
+    from cachetraj import interrupt
+
+    instance, fleet, catalogue = case(1, n=8)
+    with interrupt.stopping_on_signals():
+        interrupt.request()
+        result = codesign_heuristic(instance, fleet, catalogue, time_limit=5.0, seed=1)
+    check_fleet(instance, fleet, result.tours)
+    assert codesign_reward(instance, fleet, catalogue, result.tours, result.caches) == (
+        pytest.approx(result.score)
+    )

@@ -264,13 +264,15 @@ def codesign_heuristic(
     best, best_value, tours = None, -np.inf, None
     for r in range(rounds):
         left = time_limit - (interrupt.clock() - began)  # -inf once interrupted
-        if left == -np.inf or (timed and left <= 0):
+        # the first round always runs: its search returns its construction at once when
+        # interrupted, so that there is a pair to return
+        if r > 0 and (left == -np.inf or (timed and left <= 0)):
             break
         scores = np.stack([weights[:, c].sum(axis=1) for c in caches])
         found = fleet_heuristic(
             instance,
             fleet,
-            time_limit=left / (rounds - r),
+            time_limit=max(left, 0.0) / (rounds - r),
             seed=seed + r,
             scores=scores,
             initial=tours,
