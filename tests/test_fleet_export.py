@@ -364,3 +364,25 @@ def test_a_fleet_of_one_still_names_its_uav(tmp_path, capsys):
     items = json.loads((tmp_path / "one.uav1.plan").read_text())["mission"]["items"]
     assert len([item for item in items if item["command"] == 16]) == len(tour) - 2 > 0
     assert not (tmp_path / "one.plan").exists()
+
+
+def test_bundled_paris_fleet_proves_its_optimum_and_exports_a_mission_per_uav(tmp_path, capsys):
+    path = SCENARIOS / "paris-fleet.toml"
+    plan, geojson = tmp_path / "paris.plan", tmp_path / "paris.geojson"
+    options = ("--json", "--time-limit", "120", "--export", str(plan), "--export", str(geojson))
+    assert main(["solve", str(path), *options]) == 0
+    record = json.loads(capsys.readouterr().out)
+    scenario = load_scenario(path)
+    check_fleet_result(scenario.instance, scenario.fleet, _result(record))
+    assert record["status"] == "optimal" and record["score"] == pytest.approx(120)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "paris.geojson",
+        "paris.uav1.plan",
+        "paris.uav2.plan",
+    ]
+    for k, tour in enumerate(record["tours"], start=1):
+        items = json.loads((tmp_path / f"paris.uav{k}.plan").read_text())["mission"]["items"]
+        latlon = scenario.instance.latlon
+        stops = [scenario.instance.index(i) for i in tour[1:-1]]
+        waypoints = [item["params"][4:6] for item in items if item["command"] == 16]
+        assert waypoints == [list(latlon[i]) for i in stops]
