@@ -6,7 +6,14 @@ matrix), and only they give valid lower bounds on a tour's length.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+from cachetraj.instance import BUDGET_TOL
+
+if TYPE_CHECKING:
+    from cachetraj.instance import Instance
 
 
 def shortest_paths(times: np.ndarray, source: int) -> tuple[np.ndarray, np.ndarray]:
@@ -48,3 +55,21 @@ def path_to(parent: np.ndarray, source: int, target: int) -> list[int]:
     while path[-1] != source:
         path.append(int(parent[path[-1]]))
     return path[::-1]
+
+
+def detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest times from the start to each location and from each location to the end."""
+    times = instance.times
+    return shortest_paths(times, instance.start)[0], shortest_paths(times.T, instance.end)[0]
+
+
+def reachable(instance: Instance) -> np.ndarray:
+    """Boolean mask of the locations that some feasible tour can visit."""
+    return reachable_within(instance, *detours(instance))
+
+
+def reachable_within(instance: Instance, to: np.ndarray, back: np.ndarray) -> np.ndarray:
+    """:func:`reachable` from the :func:`detours` ``to`` and ``back``."""
+    mask = to + back <= instance.budget + BUDGET_TOL
+    mask[[instance.start, instance.end]] = True
+    return mask

@@ -20,7 +20,7 @@ from cachetraj import Instance, check, check_result, paper_instance
 from cachetraj.heuristics.construct import heuristic_start, visit_all_tour
 from cachetraj.io import read_instance
 from cachetraj.models import build_utd_model
-from cachetraj.models.utd import reachable
+from cachetraj.paths import reachable
 from cachetraj.solvers.branch_and_cut import solve_model, solve_scip
 from cachetraj.solvers.enumerate import solve_brute_force
 from cachetraj.solvers.exact import ENGINES, solve_exact

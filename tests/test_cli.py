@@ -152,7 +152,7 @@ def test_caching_scenario(capsys, tmp_path):
 
 
 def test_caching_exact_takes_an_engine(capsys, tmp_path):
-    caching = pytest.importorskip("cachetraj.caching.solve")
+    caching = pytest.importorskip("cachetraj.caching.methods")
     toml = TOML + "[caching]\ncapacity_fraction = 0.5\nzipf = { files = 4, seed = 2 }\n"
     path = scenario(tmp_path, toml, CSV.replace("score", "demand"))
     for engine in caching.ENGINES:

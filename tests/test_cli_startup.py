@@ -89,3 +89,26 @@ def test_heuristic_time_limit_is_the_search_time(tmp_path):
     assert stats["load_s"] > 0  # loading is measured, and not taken from the limit
     assert stats["iterations"] > 100
     assert record["runtime_s"] == pytest.approx(0.5, abs=0.25)
+
+
+#: Libraries only the exact engines need: a heuristic solve must not pay for their import.
+EXACT_ONLY = ("pyomo", "pyscipopt", "highspy")
+
+
+@pytest.mark.parametrize(
+    ("scenario", "method"),
+    [
+        ("demo.toml", "heuristic"),
+        ("codesign.toml", "joint"),
+        ("codesign.toml", "most-popular"),
+        ("fleet.toml", "heuristic"),
+        ("fleet-codesign.toml", "heuristic"),
+    ],
+)
+def test_heuristic_solves_load_no_exact_engine(scenario, method):
+    argv = ["solve", str(ROOT / "scenarios" / scenario), "--method", method]
+    argv += ["--time-limit", "0.1", "--json"]
+    done = run("-c", PROBE.format(argv=argv, heavy=EXACT_ONLY), check=False)
+    assert done.returncode == 0, done.stderr
+    loaded = done.stderr.rsplit("LOADED", 1)[1].strip()
+    assert loaded == "", f"{scenario} --method {method} loaded {loaded}"

@@ -7,7 +7,8 @@ import pytest
 from pyomo.opt import TerminationCondition
 
 from cachetraj import Instance, add_subtour_cut, build_utd_model, solve
-from cachetraj.models.utd import model_arcs, reachable, tour_from_values
+from cachetraj.models.utd import model_arcs, tour_from_values
+from cachetraj.paths import reachable
 from cachetraj.solvers.separation import integer_subtours
 
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 import cachetraj as ct
-from cachetraj.caching.solve import CACHING_METHODS
-from cachetraj.caching.solve import ENGINES as CACHING_ENGINES
+from cachetraj.caching.methods import CACHING_METHODS
+from cachetraj.caching.methods import ENGINES as CACHING_ENGINES
 from cachetraj.cli import main
 from cachetraj.errors import InputError
 from cachetraj.experiments.sweep import load_sweep

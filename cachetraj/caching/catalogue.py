@@ -37,11 +37,14 @@ import functools
 import sys
 from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cachetraj.errors import InputError
+
+if TYPE_CHECKING:
+    from cachetraj.instance import Instance
 
 #: Absolute slack on the capacity when a cache's total size is compared with it (float
 #: round-off only, as ``BUDGET_TOL`` for the budget).
@@ -385,3 +388,13 @@ def _finite_array(values, name: str, source: str | None) -> np.ndarray:
     if not np.isfinite(array).all():
         raise InputError("must hold finite numbers", source=source, field=name)
     return array
+
+
+def check_alignment(instance: Instance, catalogue: Catalogue) -> None:
+    """Raise :class:`InputError` unless the catalogue's locations are the instance's."""
+    if tuple(catalogue.locations) != tuple(instance.ids):
+        raise InputError(
+            "the catalogue's locations are not the instance's locations (same ids, same order)",
+            source=catalogue.source,
+            field="location",
+        )

@@ -32,9 +32,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.catalogue import Catalogue, check_alignment
 from cachetraj.caching.large import is_large, large_alternating, large_most_popular
-from cachetraj.caching.model import check_alignment
 from cachetraj.caching.planning import (
     cache_for_tour,
     caching_result,

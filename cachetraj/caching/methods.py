@@ -17,7 +17,7 @@ from cachetraj.solvers.exact import ENGINES as EXACT_ENGINES
 CACHING_METHODS = Registry(
     "caching method",
     {
-        "exact": "cachetraj.caching.solve:solve_exact",
+        "exact": "cachetraj.caching.exact:solve_exact",
         "joint": "cachetraj.caching.search:joint",
         "alternating": "cachetraj.caching.heuristics:alternating",
         "most-popular": "cachetraj.caching.heuristics:most_popular",

@@ -47,7 +47,7 @@ from typing import Literal
 import numpy as np
 import pyomo.environ as pyo
 
-from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.catalogue import Catalogue, check_alignment
 from cachetraj.caching.delivery import per_minute
 from cachetraj.caching.dominance import file_dominance
 from cachetraj.caching.knapsack import best_cache
@@ -58,16 +58,6 @@ from cachetraj.models.utd import MODEL_SLACK
 
 #: Reward linearisations of :func:`build_caching_model`.
 REWARD_FORMS = ("location", "pairs")
-
-
-def check_alignment(instance: Instance, catalogue: Catalogue) -> None:
-    """Raise :class:`InputError` unless the catalogue's locations are the instance's."""
-    if tuple(catalogue.locations) != tuple(instance.ids):
-        raise InputError(
-            "the catalogue's locations are not the instance's locations (same ids, same order)",
-            source=catalogue.source,
-            field="location",
-        )
 
 
 def build_caching_model(

@@ -35,17 +35,16 @@ import time
 import numpy as np
 
 from cachetraj.caching import delivery
-from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.catalogue import Catalogue, check_alignment
 from cachetraj.caching.knapsack import best_cache
 from cachetraj.caching.large import is_large, large_alternating
-from cachetraj.caching.model import check_alignment
 from cachetraj.caching.planning import cache_for_tour, caching_result, deliverable, popular_cache
 from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.heuristics.ils import warm_up, work_budget
 from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import Instance
-from cachetraj.models.utd import reachable
+from cachetraj.paths import reachable
 from cachetraj.result import Result
 
 #: Time limit when none is given.

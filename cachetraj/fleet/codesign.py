@@ -25,9 +25,8 @@ from collections.abc import Hashable, Sequence
 import numpy as np
 
 from cachetraj import interrupt
-from cachetraj.caching.catalogue import Catalogue
+from cachetraj.caching.catalogue import Catalogue, check_alignment
 from cachetraj.caching.knapsack import best_cache
-from cachetraj.caching.model import build_caching_model, check_alignment
 from cachetraj.errors import InputError, TourError
 from cachetraj.fleet.check import check_fleet
 from cachetraj.fleet.enumerate import best_assignment, subsets_by_uav
@@ -172,6 +171,7 @@ def solve_codesign_exact(
 ) -> FleetResult:
     """Optimal co-design by the fleet branch-and-cut on the fleet model whose blocks are the
     UAVs' caching models (location form); the heuristic's tours and caches seed it."""
+    from cachetraj.caching.model import build_caching_model
     from cachetraj.fleet.exact import _ordered, solve_fleet_model
     from cachetraj.fleet.model import build_fleet_model
 

@@ -200,7 +200,7 @@ def solve_fleet_model(
 
 def _ceiling(instance: Instance, fleet: Fleet) -> float:
     """The score of every location some UAV can reach, the fleet's ends counted once."""
-    from cachetraj.models.utd import reachable
+    from cachetraj.paths import reachable
 
     mask = np.zeros(instance.n, dtype=bool)
     for k in range(fleet.size):

@@ -46,7 +46,7 @@ from cachetraj.heuristics.ils import warm_up, work_budget
 from cachetraj.heuristics.search import search
 from cachetraj.heuristics.tour_ops import TourData, nearest
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.models.utd import reachable
+from cachetraj.paths import reachable
 
 METHOD = "fleet-heuristic"
 #: ILS iterations of each tour search within a round (10 and ACCEPT 0.95: no miss in 10

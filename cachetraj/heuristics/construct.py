@@ -16,7 +16,7 @@ import numpy as np
 from cachetraj.heuristics.greedy import greedy
 from cachetraj.heuristics.ils import heuristic
 from cachetraj.instance import Instance
-from cachetraj.models.utd import reachable
+from cachetraj.paths import reachable
 
 
 def heuristic_start(

@@ -3,6 +3,6 @@
 The caching model (:mod:`cachetraj.caching.model`) extends it with cache variables.
 """
 
-from cachetraj.models.utd import add_subtour_cut, build_utd_model, reachable
+from cachetraj.models.utd import add_subtour_cut, build_utd_model
 
-__all__ = ["add_subtour_cut", "build_utd_model", "reachable"]
+__all__ = ["add_subtour_cut", "build_utd_model"]

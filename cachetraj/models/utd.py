@@ -45,7 +45,7 @@ import pyomo.environ as pyo
 
 from cachetraj.errors import InputError, TooLarge
 from cachetraj.instance import BUDGET_TOL, Instance
-from cachetraj.paths import shortest_paths
+from cachetraj.paths import detours, reachable_within
 
 #: Slack of the budget row: nine tenths of the checker's ``BUDGET_TOL``, so that a tour the
 #: checker accepts by round-off (a 1e-9 hop on a zero budget) is not cut off, while the tenth
@@ -95,23 +95,6 @@ def check_utd_model(model: pyo.ConcreteModel, *, engine: str) -> None:
                 f"{engine} needs a UTD-structured model (see cachetraj.models.build_utd_model); "
                 f"it has no {name!r} ({what})"
             )
-
-
-def _detours(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest times from the start to each location and from each location to the end."""
-    times = instance.times
-    return shortest_paths(times, instance.start)[0], shortest_paths(times.T, instance.end)[0]
-
-
-def reachable(instance: Instance) -> np.ndarray:
-    """Boolean mask of the locations that some feasible tour can visit."""
-    return _reachable(instance, *_detours(instance))
-
-
-def _reachable(instance: Instance, to: np.ndarray, back: np.ndarray) -> np.ndarray:
-    mask = to + back <= instance.budget + BUDGET_TOL
-    mask[[instance.start, instance.end]] = True
-    return mask
 
 
 def _arc_blocks(
@@ -170,8 +153,8 @@ def _prune(instance: Instance, prune: bool):
     without pruning)."""
     if not prune:
         return np.ones(instance.n, dtype=bool), None, None
-    to, back = _detours(instance)
-    return _reachable(instance, to, back), to, back
+    to, back = detours(instance)
+    return reachable_within(instance, to, back), to, back
 
 
 def count_arcs(instance: Instance, *, prune: bool = True) -> int:

@@ -51,9 +51,9 @@ from cachetraj.models.utd import (
     check_model_size,
     check_utd_model,
     model_arcs,
-    reachable,
     tour_from_values,
 )
+from cachetraj.paths import reachable
 from cachetraj.progress import Progress
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours

@@ -17,12 +17,12 @@ ENGINES = Registry("exact engine")
 ENGINES.register(
     "highs-loop",
     "cachetraj.solvers.highs_loop:solve_highs_loop",
-    caching="cachetraj.caching.solve:highs_loop_adapter",
+    caching="cachetraj.caching.exact:highs_loop_adapter",
 )
 ENGINES.register(
     "scip",
     "cachetraj.solvers.branch_and_cut:solve_scip",
-    caching="cachetraj.caching.solve:scip_adapter",
+    caching="cachetraj.caching.exact:scip_adapter",
 )
 
 

@@ -36,9 +36,9 @@ from cachetraj.models.utd import (
     build_utd_model,
     check_model_size,
     check_utd_model,
-    reachable,
     tour_from_values,
 )
+from cachetraj.paths import reachable
 from cachetraj.progress import Progress
 from cachetraj.result import Result
 from cachetraj.solvers.fractional import fractional_subtours
