@@ -11,8 +11,16 @@ the same for both methods), and the independent checks (``check_result`` and
 ``check_caching_result``). Peak memory is the subprocess's ``ru_maxrss`` (Python, imports and
 all). Prints a table and writes ``results/bench_caching_scale.csv``.
 
+``--cli`` measures what a user of the command line gets instead: each (case, method) is
+``cachetraj solve SCENARIO --method M --time-limit T --json`` in a fresh process, on a
+scenario file that generates the same instance and catalogue (``generate`` and ``zipf``
+tables), with the wall time from launch to exit (imports, reading, generation, search and
+output), the process's peak memory, and the independent checks run here on the tour and
+cache it printed. ``--time-limit`` then sets T (default each case's own limit).
+
     python benchmarks/bench_caching_scale.py                  # the four cases (about 5 min)
     python benchmarks/bench_caching_scale.py --cases 1k       # only 1 000 x 10 000
+    python benchmarks/bench_caching_scale.py --cli --cases 1k 10k   # through the CLI
 """
 
 from __future__ import annotations
@@ -100,32 +108,137 @@ def worker(case: str, method: str, seed: int) -> dict:
     }
 
 
+SCENARIO = """name = "scale-{case}"
+[uav]
+speed_kmh = 70.0
+budget_min = {budget!r}
+[locations]
+generate = {{ model = "paper", n = {n}, seed = {seed} }}
+[caching]
+capacity_fraction = {capacity!r}
+zipf = {{ files = {files}, requests = {requests}, exponent = 0.8, locality = {locality!r}, \
+seed = {seed}, sizes = "equal" }}
+"""
+
+
+def cli_worker(case: str, method: str, seed: int, time_limit: float) -> dict:
+    """One (case, method) through ``cachetraj solve`` in a child process of this one (so that
+    the children's peak memory is that process's alone): wall time and peak memory."""
+    import resource
+    import tempfile
+    import time
+
+    n, files, requests, locality, capacity, budget, _ = CASES[case]
+    text = SCENARIO.format(
+        case=case,
+        budget=budget,
+        n=n,
+        seed=seed,
+        capacity=capacity,
+        files=files,
+        requests=requests,
+        locality=locality,
+    )
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"scale-{case}.toml"
+        path.write_text(text)
+        command = [sys.executable, "-m", "cachetraj.cli", "solve", str(path), "--method"]
+        command += [method, "--time-limit", str(time_limit), "--seed", str(seed), "--json"]
+        began = time.perf_counter()
+        done = subprocess.run(command, capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - began
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {"wall_s": round(wall, 2), "peak_mb": round(peak, 1), "record": done.stdout}
+
+
+def check_cli(case: str, method: str, seed: int, time_limit: float, run: dict) -> dict:
+    """The CLI's tour and cache checked on the same instance and catalogue, as a row."""
+    from cachetraj import paper_instance
+    from cachetraj.caching import zipf_catalogue
+    from cachetraj.caching.check import check_caching_result
+    from cachetraj.check import check_result
+    from cachetraj.result import Result
+
+    n, files, requests, locality, capacity, budget, _ = CASES[case]
+    instance = paper_instance(n, budget, seed=seed)
+    catalogue = zipf_catalogue(
+        instance,
+        files=files,
+        requests=requests,
+        exponent=0.8,
+        locality=locality,
+        capacity_fraction=capacity,
+        seed=seed,
+    )
+    record = json.loads(run["record"])
+    result = Result(
+        method=record["method"],
+        status=record["status"],
+        tour=tuple(record["tour"]),
+        score=record["score"],
+        length=record["length"],
+        cache=tuple(record["cache"]),
+    )
+    check_result(instance, result)
+    reward = check_caching_result(instance, catalogue, result)
+    return {
+        "case": case,
+        "n": n,
+        "files": files,
+        "requests": requests,
+        "locality": locality,
+        "capacity": int(round(catalogue.capacity)),
+        "budget_min": budget,
+        "seed": seed,
+        "method": method,
+        "time_limit_s": time_limit,
+        "solve_s": round(record["runtime_s"], 2),
+        "total_s": run["wall_s"],
+        "peak_mb": run["peak_mb"],
+        "reward": round(reward, 3),
+        "visited": len(record["tour"]) - 2,
+        "cached": len(record["cache"]),
+    }
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
-        "--out", type=Path, default=Path(__file__).parent / "results" / "bench_caching_scale.csv"
+        "--out",
+        type=Path,
+        help="CSV (default results/bench_caching_scale.csv, with --cli ..._scale_cli.csv)",
     )
+    parser.add_argument("--cli", action="store_true", help="through cachetraj solve (see above)")
+    parser.add_argument("--time-limit", type=float, help="--cli: the CLI's --time-limit")
     parser.add_argument("--worker", nargs=2, metavar=("N", "METHOD"), help=argparse.SUPPRESS)
+    parser.add_argument("--cli-worker", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
         print(json.dumps(worker(args.worker[0], args.worker[1], args.seed)))
         return 0
+    if args.cli_worker:
+        case, method = args.cli_worker
+        print(json.dumps(cli_worker(case, method, args.seed, args.time_limit)))
+        return 0
+    if args.out is None:
+        name = "bench_caching_scale_cli.csv" if args.cli else "bench_caching_scale.csv"
+        args.out = Path(__file__).parent / "results" / name
     rows = []
     for case in args.cases:
         for method in METHODS:
-            command = [
-                sys.executable,
-                __file__,
-                "--worker",
-                case,
-                method,
-                "--seed",
-                str(args.seed),
-            ]
+            limit = CASES[case][-1] if args.time_limit is None else args.time_limit
+            command = [sys.executable, __file__, "--seed", str(args.seed)]
+            if args.cli:
+                command += ["--cli-worker", case, method, "--time-limit", str(limit)]
+            else:
+                command += ["--worker", case, method]
             done = subprocess.run(command, capture_output=True, text=True, check=True)
-            rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+            row = json.loads(done.stdout.strip().splitlines()[-1])
+            if args.cli:
+                row = check_cli(case, method, args.seed, limit, row)
+            rows.append(row)
             print(f"done: {case} {method}", file=sys.stderr)
     popular = {row["case"]: row["reward"] for row in rows if row["method"] == "most-popular"}
     for row in rows:

@@ -39,7 +39,6 @@ from pyscipopt import (
     Conshdlr,
     Eventhdlr,
     Sepa,
-    quicksum,
 )
 
 from cachetraj import interrupt
@@ -60,7 +59,7 @@ from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome
 from cachetraj.solvers.root_fixing import root_fixing as fix_by_reduced_costs
 from cachetraj.solvers.separation import integer_subtours
-from cachetraj.solvers.translate import Translation, translate
+from cachetraj.solvers.translate import Translation, add_linear, translate
 
 METHOD = "exact/scip"
 #: Seconds of the time limit kept from SCIP for it to stop after its limit, for the solution
@@ -232,12 +231,11 @@ class SubtourHandler(Conshdlr):
                     if slots[position] < 0:
                         constant += coef * base[position]
                     else:
-                        terms.append(coef * scip_vars[slots[position]])
+                        terms.append((scip_vars[slots[position]], coef))
             if not terms:
                 continue
-            body = quicksum(terms)
-            row = body <= -constant if within else body >= -constant
-            scip.addCons(row, name="subtour", removable=True)
+            sides = (None, -constant) if within else (-constant, None)
+            add_linear(scip, terms, *sides, name="subtour", removable=True)
             added += 1
         return added
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import pyomo.environ as pyo
 from pyomo.common.collections import ComponentMap
@@ -108,8 +109,7 @@ def translate(
         for side in (lower, upper):
             if side is not None:
                 translation.largest_side = max(translation.largest_side, abs(side))
-        body = quicksum(coef * var for var, coef in terms)
-        scip.addCons(ExprCons(body, lhs=lower, rhs=upper), name=con.name)
+        add_linear(scip, terms, lower, upper, name=con.name)
 
     objectives = list(model.component_data_objects(pyo.Objective, active=True, descend_into=True))
     if len(objectives) != 1:
@@ -123,6 +123,27 @@ def translate(
         sense="maximize" if translation.maximize else "minimize",
     )
     return translation
+
+
+def add_linear(
+    scip: Model,
+    terms: list[tuple[Any, float]],
+    lower: float | None,
+    upper: float | None,
+    **options: Any,
+):
+    """Add the row ``lower <= sum coef var <= upper`` (``terms``: ``(SCIP variable, coef)``,
+    at least one; a side ``None``: none) with ``addCons`` ``options``; the constraint.
+
+    The row is created on its first term and completed coefficient by coefficient: building
+    a pyscipopt expression of the whole sum first took 3-4 times as long (a subtour cut of
+    5 000 arcs: 5 ms against 1.4 ms), seconds over the rows of a 300-node model.
+    """
+    (first, coef), rest = terms[0], terms[1:]
+    constraint = scip.addCons(ExprCons(coef * first, lhs=lower, rhs=upper), **options)
+    for var, coef in rest:
+        scip.addCoefLinear(constraint, var, coef)
+    return constraint
 
 
 def _add_variable(scip: Model, var):
