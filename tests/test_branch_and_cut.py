@@ -347,6 +347,49 @@ def test_root_fixing_keeps_every_better_tour(instance):
     assert fixing.bound is None or fixing.bound >= best.score - 1e-6
 
 
+@settings(max_examples=15, deadline=None)
+@given(
+    seed=st.integers(0, 10**6),
+    n=st.integers(12, 20),
+    budget=st.floats(2.0, 5.0),
+    solves=st.integers(2, 8),
+)
+def test_root_fixing_stopped_before_the_pricing_ends_still_bounds_and_keeps(
+    seed, n, budget, solves
+):
+    # the LP "runs out of time" at its solves-th solve, its pricing unfinished (one
+    # neighbour per location to start from): the Lagrangian bound of the rounds priced
+    # before still bounds the LP over every arc with the cuts found by then, and the
+    # optimum, and its fixings keep every better tour
+    instance = paper_instance(n, budget, seed=seed)
+    best = solve_scip(instance, root_fixing=False, start_time=0.01)
+    start_tour = heuristic_start(instance, time_limit=0.05)
+    if start_tour is None:
+        return
+    arcs = list(build_utd_model(instance).A)
+    calls = []
+    solve = _RootLP.solve
+
+    def stopping(lp, deadline):
+        calls.append(None)
+        return len(calls) < solves and solve(lp, deadline)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_RootLP, "solve", stopping)
+        fixing = root_fixing(instance, arcs, reachable(instance), start_tour, neighbours=1)
+    if fixing.bound is None:  # no round priced before the stop: nothing dropped
+        assert fixing.keep_arcs.all()
+        return
+    everything, _ = root_lp(instance, fixing.cuts)  # every arc, the cuts of the stopped run
+    assert fixing.certified_bound >= everything.value() - 1e-6
+    assert fixing.certified_bound >= best.score - 1e-9
+    tour = [instance.index(location) for location in best.tour]
+    if best.score > instance.tour_score(start_tour) + 1e-9:
+        kept = {arc for arc, keep in zip(arcs, fixing.keep_arcs, strict=True) if keep}
+        assert set(zip(tour, tour[1:], strict=False)) <= kept
+        assert fixing.keep_visits[tour].all()
+
+
 # -- one deadline for every phase (no timed assertions: a fake clock on the engine's side) --
 
 
@@ -516,3 +559,28 @@ def test_a_stopped_search_reports_the_root_lp_bound_when_it_is_lower(monkeypatch
     assert fixings[0].bound is not None and result.status == "time_limit"
     assert result.bound == pytest.approx(max(result.score, fixings[0].certified_bound))
     assert optimum.score - 1e-6 <= result.bound < 1e9
+
+
+def test_a_model_too_large_for_the_time_left_is_not_built(monkeypatch):
+    # thousands of locations: the model would not be built and started in time, so the
+    # time goes to the root LP and the local search, and the root LP's bound is reported
+    import cachetraj.solvers.branch_and_cut as engine
+
+    instance = paper_instance(40, 5.0, seed=4)
+    optimum = solve_scip(instance)
+    searches = []
+
+    def search_on(instance, tour, deadline, seed):
+        searches.append(deadline)
+        return search(instance, tour, deadline, seed)
+
+    search = engine._search_on
+    monkeypatch.setattr(engine, "_search_on", search_on)
+    monkeypatch.setattr(engine, "MODEL_PER_ARC", 1e9)
+    monkeypatch.setattr(engine, "build_utd_model", None)  # must not be called
+    result = solve_scip(instance, time_limit=5.0, trivial=False, start_time=0.05)
+    check_result(instance, result)
+    assert result.status == "time_limit" and "nodes" not in result.stats
+    assert len(searches) == 1  # the local search got the time the model did not take
+    assert result.score == pytest.approx(result.stats["incumbent_score"])
+    assert optimum.score - 1e-6 <= result.bound < instance.fixed_score + instance.scores.sum()

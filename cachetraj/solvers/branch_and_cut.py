@@ -43,7 +43,7 @@ from pyscipopt import (
 
 from cachetraj import interrupt
 from cachetraj.heuristics.construct import heuristic_start, optional_reachable, visit_all_tour
-from cachetraj.heuristics.ils import warm_up
+from cachetraj.heuristics.ils import heuristic, warm_up
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.models.utd import (
     build_utd_model,
@@ -71,6 +71,10 @@ FINISH_PER_VARIABLE = 2.5e-5
 #: SCIP is not started with less time left than this per SCIP variable (its transform and
 #: presolve, not stopped by its time limit: 2.8 s for 69 432 variables at load 4).
 SCIP_STARTUP_PER_VARIABLE = 4e-5
+#: The model is not built with less time left than this per arc, for building it and its
+#: translation (9 and 20 microseconds per arc on kroA200-gen3's 39 800, quiet machine) and
+#: SCIP's start-up: 1 000 locations (a million arcs) would take more than a minute.
+MODEL_PER_ARC = 3e-5 + SCIP_STARTUP_PER_VARIABLE
 
 
 class SubtourHandler(Conshdlr):
@@ -893,8 +897,12 @@ verbose
     arcs, visit_ub, cuts = model_arcs(instance), reachable(instance), []
     root_bound = math.inf
     if root_fixing and start_tour is not None and not out_of_time():
-        share = np.inf if time_limit is None else 0.2 * time_limit
         now = time.perf_counter()
+        share = np.inf if time_limit is None else 0.2 * time_limit
+        if MODEL_PER_ARC * len(arcs) > 0.5 * (deadline - now):
+            # the whole model would not be solved in time (thousands of locations): the root
+            # LP takes the time, for its bound and for the arcs it drops
+            share = 0.5 * (deadline - now)
         fixing = fix_by_reduced_costs(
             instance,
             arcs,
@@ -909,9 +917,16 @@ verbose
         root_bound = fixing.certified_bound  # the LP priced over every arc bounds all tours
         arcs = list(itertools.compress(arcs, fixing.keep_arcs))
         visit_ub, cuts = visit_ub & fixing.keep_visits, fixing.cuts
-    # out of time (or stopped, cachetraj.interrupt): the start tour, no model to build
+    # out of time (or stopped, cachetraj.interrupt): the start tour and the root bound
     if out_of_time():
         outcome = EngineOutcome("time_limit")
+    elif deadline - time.perf_counter() < MODEL_PER_ARC * len(arcs):
+        # too little time left to build the model and start SCIP: the rest goes to the local
+        # search from the start tour, a better tour being all the time can still bring
+        outcome = EngineOutcome("time_limit")
+        if start_tour is not None:
+            start_tour = _search_on(instance, start_tour, deadline, seed)
+            stats["incumbent_score"] = instance.tour_score(start_tour)
     else:
         outcome = _search(
             instance,
@@ -950,6 +965,18 @@ verbose
     # SCIP bounds the tours better than the start within the kept arcs; the root LP all tours
     bound = max(result.score, min(bound, root_bound))
     return _finish(result, bound, began, stats)
+
+
+def _search_on(instance: Instance, tour: list[int], deadline: float, seed: int) -> list[int]:
+    """The ``heuristic`` search from ``tour`` until ``deadline`` (less a reserve for the
+    result): its tour if better, else ``tour``."""
+    left = deadline - time.perf_counter() - FINISH_RESERVE
+    if left <= 0:
+        return tour
+    initial = [instance.ids[i] for i in tour]
+    found = heuristic(instance, time_limit=left, seed=seed + 1, initial=initial)
+    better = [instance.index(location) for location in found.tour]
+    return better if instance.tour_score(better) > instance.tour_score(tour) else tour
 
 
 def _search(

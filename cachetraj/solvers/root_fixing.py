@@ -5,9 +5,14 @@ budget row) with subtour cuts is solved by HiGHS on a sparse arc set, the ``neig
 nearest heads of every location and the start tour's arcs, and the other arcs are priced in
 (added while their reduced cost is negative) until the LP is optimal over every arc. Its
 value ``z`` bounds every tour; a tour that uses an arc (or visits a location) whose reduced
-cost is ``r`` is worth ``z - r`` at most. An arc or visit that cannot reach the target, a
-tour better than the start tour, is dropped: the model keeps every better tour and the start
-tour, so the branch-and-cut on it stays exact. The cuts found go to the model as rows.
+cost is ``r`` is worth ``z - r`` at most. Before the pricing ends, each round's duals still
+bound every tour, by the Lagrangian bound of the LP over every arc: ``z`` of the arcs in the
+LP plus, for each arc outside it, the gain its negative reduced cost could bring (at most
+``-r`` with ``x <= 1``); the least of these bounds and its reduced costs serve the same way,
+so a time limit that stops the pricing still leaves a certified bound (instances of
+thousands of locations, whose pricing does not finish). An arc or visit that cannot reach
+the target, a tour better than the start tour, is dropped: the model keeps every better tour
+and the start tour, so the branch-and-cut on it stays exact. The cuts found go to the model as rows.
 
 In minimisation form (``min -score . y``) with row duals ``pi`` the reduced cost of arc
 ``(i, j)`` is ``-pi . A[:, (i, j)]``: the duals of ``i``'s out-row and of ``j``'s in-row (or
@@ -51,10 +56,12 @@ class RootFixing:
     cuts
         Subtour cuts ``(S, k)`` of the LP (valid for every tour).
     bound
-        The LP bound over every arc (``None`` if the pricing did not finish in time; then
-        nothing is dropped).
+        A bound on every tour: the LP bound over every arc if the pricing finished, else the
+        least Lagrangian bound of its rounds (module docstring); ``None`` if no round was
+        priced in time (then nothing is dropped).
     stats
-        Rounds, cuts, arcs in the LP, arcs and visits dropped, seconds.
+        Rounds, cuts, arcs in the LP, arcs and visits dropped, whether the pricing finished
+        (``converged``), seconds.
     """
 
     keep_arcs: np.ndarray
@@ -269,6 +276,7 @@ def root_fixing(
     lp.add_arcs(_first_arcs(instance, tails, heads, start_tour, neighbours))
     stats = {"rounds": 0, "priced": 0}
     converged, values, cut = False, [], True
+    best = None  # the least Lagrangian bound so far and its reduced costs
     while time.perf_counter() < deadline and lp.solve(deadline):
         stats["rounds"] += 1
         if cut:  # the bounds after cuts alone (pricing raises the bound)
@@ -279,8 +287,12 @@ def root_fixing(
         if found:
             lp.add_cuts(found)
             continue
-        arc_costs, _ = lp.reduced_costs()
-        negative = np.flatnonzero((arc_costs < -_DUAL_TOL) & (lp.in_lp < 0))
+        arc_costs, visit_costs = lp.reduced_costs()
+        outside = lp.in_lp < 0
+        lagrangian = lp.value() + float(np.maximum(-arc_costs[outside], 0.0).sum())
+        if best is None or lagrangian < best[0]:
+            best = (lagrangian, arc_costs, visit_costs)
+        negative = np.flatnonzero((arc_costs < -_DUAL_TOL) & outside)
         if not len(negative):
             converged = True
             break
@@ -289,10 +301,13 @@ def root_fixing(
         stats["priced"] += min(len(negative), most)
     keep_arcs, keep_visits = np.ones(len(arcs), dtype=bool), np.asarray(visit_ub, dtype=bool)
     bound = None
-    if converged:
-        bound = lp.value()
-        keep_arcs, keep_visits = _survivors(instance, lp, bound, start_tour, keep_visits)
+    if best is not None:
+        bound, arc_costs, visit_costs = best
+        keep_arcs, keep_visits = _survivors(
+            instance, lp, bound, arc_costs, visit_costs, start_tour, keep_visits
+        )
     stats.update(
+        converged=converged,
         cuts=len(lp.cuts),
         lp_arcs=int((lp.in_lp >= 0).sum()),
         arcs_dropped=int((~keep_arcs).sum()),
@@ -334,9 +349,9 @@ def _in_tour(tails: np.ndarray, heads: np.ndarray, tour: list[int]) -> np.ndarra
     return np.array([pair in used for pair in pairs], dtype=bool)
 
 
-def _survivors(instance, lp: _RootLP, bound, start_tour, keep_visits):
-    """Arcs and visits a tour better than ``start_tour`` may use, by their reduced costs."""
-    arc_costs, visit_costs = lp.reduced_costs()
+def _survivors(instance, lp: _RootLP, bound, arc_costs, visit_costs, start_tour, keep_visits):
+    """Arcs and visits a tour better than ``start_tour`` may use, by the reduced costs of the
+    round that gave ``bound`` (the LP's, or a Lagrangian bound: the same test holds)."""
     value = instance.tour_score(start_tour)
     integral = bool(np.all(instance.scores == np.round(instance.scores)))
     # a better tour is worth value + 1 at least with integer scores, more than value else;
