@@ -16,7 +16,8 @@ all). Prints a table and writes ``results/bench_caching_scale.csv``.
 scenario file that generates the same instance and catalogue (``generate`` and ``zipf``
 tables), with the wall time from launch to exit (imports, reading, generation, search and
 output), the process's peak memory, and the independent checks run here on the tour and
-cache it printed. ``--time-limit`` then sets T (default each case's own limit).
+cache it printed; the machine code is compiled once before, untimed, as after an
+installation. ``--time-limit`` then sets T (default each case's own limit).
 
     python benchmarks/bench_caching_scale.py                  # the four cases (about 5 min)
     python benchmarks/bench_caching_scale.py --cases 1k       # only 1 000 x 10 000
@@ -49,15 +50,13 @@ def worker(case: str, method: str, seed: int) -> dict:
 
     import numpy as np
 
-    from cachetraj import paper_instance, solve
+    from cachetraj import paper_instance
     from cachetraj.caching import solve_caching, zipf_catalogue
     from cachetraj.caching.check import check_caching_result
     from cachetraj.check import check_result
 
     n, files, requests, locality, capacity, budget, time_limit = CASES[case]
-    warm = paper_instance(30, 4.0, seed=0)  # compile (or load) the searches before any clock
-    solve(warm, "heuristic", max_iterations=2)
-    solve(warm, "heuristic", max_iterations=2, large=True)
+    warm_up_searches()  # before any clock
 
     began = time.perf_counter()
     instance = paper_instance(n, budget, seed=seed)
@@ -106,6 +105,15 @@ def worker(case: str, method: str, seed: int) -> dict:
         "dense_popularity_mb": round(8 * catalogue.n_locations * files / 2**20),
         "numpy": np.__version__,
     }
+
+
+def warm_up_searches() -> None:
+    """Compile (or load) both tour searches, the dense one and the large-instance one."""
+    from cachetraj import paper_instance, solve
+
+    warm = paper_instance(30, 4.0, seed=0)
+    solve(warm, "heuristic", max_iterations=2)
+    solve(warm, "heuristic", max_iterations=2, large=True)
 
 
 SCENARIO = """name = "scale-{case}"
@@ -214,7 +222,11 @@ def main(argv=None) -> int:
     parser.add_argument("--time-limit", type=float, help="--cli: the CLI's --time-limit")
     parser.add_argument("--worker", nargs=2, metavar=("N", "METHOD"), help=argparse.SUPPRESS)
     parser.add_argument("--cli-worker", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--warm-up", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.warm_up:
+        warm_up_searches()
+        return 0
     if args.worker:
         print(json.dumps(worker(args.worker[0], args.worker[1], args.seed)))
         return 0
@@ -225,6 +237,8 @@ def main(argv=None) -> int:
     if args.out is None:
         name = "bench_caching_scale_cli.csv" if args.cli else "bench_caching_scale.csv"
         args.out = Path(__file__).parent / "results" / name
+    if args.cli:  # the machine code compiled once, untimed, as after an installation
+        subprocess.run([sys.executable, __file__, "--warm-up"], check=True)
     rows = []
     for case in args.cases:
         for method in METHODS:
