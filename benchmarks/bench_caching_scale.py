@@ -43,22 +43,12 @@ CASES = {
 METHODS = ("most-popular", "alternating")
 
 
-def worker(case: str, method: str, seed: int) -> dict:
-    """One (case, method) in this process: a dict of measurements."""
-    import resource
-    import time
-
-    import numpy as np
-
+def generate(case: str, seed: int):
+    """The instance and the sparse Zipf catalogue of a case."""
     from cachetraj import paper_instance
-    from cachetraj.caching import solve_caching, zipf_catalogue
-    from cachetraj.caching.check import check_caching_result
-    from cachetraj.check import check_result
+    from cachetraj.caching import zipf_catalogue
 
-    n, files, requests, locality, capacity, budget, time_limit = CASES[case]
-    warm_up_searches()  # before any clock
-
-    began = time.perf_counter()
+    n, files, requests, locality, capacity, budget, _ = CASES[case]
     instance = paper_instance(n, budget, seed=seed)
     catalogue = zipf_catalogue(
         instance,
@@ -69,12 +59,12 @@ def worker(case: str, method: str, seed: int) -> dict:
         capacity_fraction=capacity,
         seed=seed,
     )
-    generated = time.perf_counter()
-    result = solve_caching(instance, catalogue, method=method, time_limit=time_limit, seed=seed)
-    solved = time.perf_counter()
-    check_result(instance, result)
-    reward = check_caching_result(instance, catalogue, result)
-    checked = time.perf_counter()
+    return instance, catalogue
+
+
+def case_fields(case: str, seed: int, method: str, time_limit: float, catalogue) -> dict:
+    """The leading fields of a row: the case, the method and its time limit."""
+    n, files, requests, locality, _, budget, _ = CASES[case]
     return {
         "case": case,
         "n": n,
@@ -86,6 +76,33 @@ def worker(case: str, method: str, seed: int) -> dict:
         "seed": seed,
         "method": method,
         "time_limit_s": time_limit,
+    }
+
+
+def worker(case: str, method: str, seed: int) -> dict:
+    """One (case, method) in this process: a dict of measurements."""
+    import resource
+    import time
+
+    import numpy as np
+
+    from cachetraj.caching import solve_caching
+    from cachetraj.caching.check import check_caching_result
+    from cachetraj.check import check_result
+
+    time_limit = CASES[case][-1]
+    warm_up_searches()  # before any clock
+
+    began = time.perf_counter()
+    instance, catalogue = generate(case, seed)
+    generated = time.perf_counter()
+    result = solve_caching(instance, catalogue, method=method, time_limit=time_limit, seed=seed)
+    solved = time.perf_counter()
+    check_result(instance, result)
+    reward = check_caching_result(instance, catalogue, result)
+    checked = time.perf_counter()
+    return {
+        **case_fields(case, seed, method, time_limit, catalogue),
         "generate_s": round(generated - began, 2),
         "solve_s": round(solved - generated, 2),
         "check_s": round(checked - solved, 2),
@@ -102,7 +119,7 @@ def worker(case: str, method: str, seed: int) -> dict:
             / 2**20,
             1,
         ),
-        "dense_popularity_mb": round(8 * catalogue.n_locations * files / 2**20),
+        "dense_popularity_mb": round(8 * catalogue.n_locations * catalogue.n_files / 2**20),
         "numpy": np.__version__,
     }
 
@@ -161,23 +178,11 @@ def cli_worker(case: str, method: str, seed: int, time_limit: float) -> dict:
 
 def check_cli(case: str, method: str, seed: int, time_limit: float, run: dict) -> dict:
     """The CLI's tour and cache checked on the same instance and catalogue, as a row."""
-    from cachetraj import paper_instance
-    from cachetraj.caching import zipf_catalogue
     from cachetraj.caching.check import check_caching_result
     from cachetraj.check import check_result
     from cachetraj.result import Result
 
-    n, files, requests, locality, capacity, budget, _ = CASES[case]
-    instance = paper_instance(n, budget, seed=seed)
-    catalogue = zipf_catalogue(
-        instance,
-        files=files,
-        requests=requests,
-        exponent=0.8,
-        locality=locality,
-        capacity_fraction=capacity,
-        seed=seed,
-    )
+    instance, catalogue = generate(case, seed)
     record = json.loads(run["record"])
     result = Result(
         method=record["method"],
@@ -190,21 +195,12 @@ def check_cli(case: str, method: str, seed: int, time_limit: float, run: dict) -
     check_result(instance, result)
     reward = check_caching_result(instance, catalogue, result)
     return {
-        "case": case,
-        "n": n,
-        "files": files,
-        "requests": requests,
-        "locality": locality,
-        "capacity": int(round(catalogue.capacity)),
-        "budget_min": budget,
-        "seed": seed,
-        "method": method,
-        "time_limit_s": time_limit,
+        **case_fields(case, seed, method, time_limit, catalogue),
         "solve_s": round(record["runtime_s"], 2),
         "total_s": run["wall_s"],
         "peak_mb": run["peak_mb"],
         "reward": round(reward, 3),
-        "visited": len(record["tour"]) - 2,
+        "visited": result.visited - 1,
         "cached": len(record["cache"]),
     }
 
