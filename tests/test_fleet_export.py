@@ -11,7 +11,8 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 from test_fleet_scenario import _result  # a FleetResult of a --json record
-from test_mission import delivery_seconds
+from test_mission import delivery_seconds, run
+from test_mission import scenario as mission_scenario
 
 from cachetraj.cli import main
 from cachetraj.fleet.check import check_fleet_result
@@ -43,16 +44,7 @@ PAIR = PAIR.replace(
 
 
 def scenario(tmp_path: Path, toml: str = FLEET, csv: str = CSV) -> Path:
-    (tmp_path / "p.csv").write_text(csv)
-    path = tmp_path / "s.toml"
-    path.write_text(toml)
-    return path
-
-
-def run(capsys, *argv) -> tuple[int, str, str]:
-    status = main([str(arg) for arg in argv])
-    out, err = capsys.readouterr()
-    return status, out, err
+    return mission_scenario(tmp_path, toml, csv)
 
 
 @pytest.fixture
