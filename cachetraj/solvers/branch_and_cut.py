@@ -922,7 +922,7 @@ verbose
         outcome = EngineOutcome("time_limit")
     elif deadline - time.perf_counter() < MODEL_PER_ARC * len(arcs):
         # too little time left to build the model and start SCIP: the rest goes to the local
-        # search from the start tour, a better tour being all the time can still bring
+        # search from the start tour, since a better tour is all that time can still bring
         outcome = EngineOutcome("time_limit")
         if start_tour is not None:
             start_tour = _search_on(instance, start_tour, deadline, seed)
