@@ -130,10 +130,12 @@ def run_one(
     return row
 
 
-def _cli_joint(n, files, capacity, locality, seed, budget, catalogue, time_limit) -> float:
-    """``joint`` through the command line in a fresh process, on a scenario file that
-    generates the same instance and catalogue (checked)."""
-    text = f"""name = "bench"
+def zipf_scenario(name, n, seed, budget, capacity, files, locality, **zipf) -> str:
+    """A scenario file that generates ``paper_instance(n, budget, seed)`` (70 km/h) and its
+    Zipf catalogue (exponent 0.8; ``zipf``: further keys of the ``zipf`` table, e.g.
+    ``requests``), as the benchmarks generate them in process."""
+    extra = "".join(f", {key} = {json.dumps(value)}" for key, value in zipf.items())
+    return f"""name = "{name}"
 [uav]
 speed_kmh = 70.0
 budget_min = {budget!r}
@@ -141,8 +143,14 @@ budget_min = {budget!r}
 generate = {{ model = "paper", n = {n}, seed = {seed} }}
 [caching]
 capacity_fraction = {capacity!r}
-zipf = {{ files = {files}, exponent = 0.8, locality = {locality!r}, seed = {seed} }}
+zipf = {{ files = {files}, exponent = 0.8, locality = {locality!r}, seed = {seed}{extra} }}
 """
+
+
+def _cli_joint(n, files, capacity, locality, seed, budget, catalogue, time_limit) -> float:
+    """``joint`` through the command line in a fresh process, on a scenario file that
+    generates the same instance and catalogue (checked)."""
+    text = zipf_scenario("bench", n, seed, budget, capacity, files, locality)
     from cachetraj import load_scenario
 
     with tempfile.TemporaryDirectory() as folder:

@@ -133,19 +133,6 @@ def warm_up_searches() -> None:
     solve(warm, "heuristic", max_iterations=2, large=True)
 
 
-SCENARIO = """name = "scale-{case}"
-[uav]
-speed_kmh = 70.0
-budget_min = {budget!r}
-[locations]
-generate = {{ model = "paper", n = {n}, seed = {seed} }}
-[caching]
-capacity_fraction = {capacity!r}
-zipf = {{ files = {files}, requests = {requests}, exponent = 0.8, locality = {locality!r}, \
-seed = {seed}, sizes = "equal" }}
-"""
-
-
 def cli_worker(case: str, method: str, seed: int, time_limit: float) -> dict:
     """One (case, method) through ``cachetraj solve`` in a child process of this one (so that
     the children's peak memory is that process's alone): wall time and peak memory."""
@@ -153,16 +140,19 @@ def cli_worker(case: str, method: str, seed: int, time_limit: float) -> dict:
     import tempfile
     import time
 
+    from bench_caching import zipf_scenario  # beside this file
+
     n, files, requests, locality, capacity, budget, _ = CASES[case]
-    text = SCENARIO.format(
-        case=case,
-        budget=budget,
-        n=n,
-        seed=seed,
-        capacity=capacity,
-        files=files,
+    text = zipf_scenario(
+        f"scale-{case}",
+        n,
+        seed,
+        budget,
+        capacity,
+        files,
+        locality,
         requests=requests,
-        locality=locality,
+        sizes="equal",
     )
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"scale-{case}.toml"
