@@ -16,10 +16,11 @@ separation at the root only) or the 2-cycle rows switched on.
 
 With ``--oplib-all`` the run is the OPLib benchmark instead: every OPLib instance of
 ``known_values.csv`` (``--min-nodes`` / ``--max-nodes``, or a reproducible random
-``--sample``), each solved by the SCIP configurations of ``--configs`` (:data:`CONFIGS`) with
-``--time-limit`` seconds in the same run; printed: proven count, mean time and mean gap per
-size band and generation; every score is checked against the known value (none may beat a
-proven optimum).
+``--sample``; ``--conflicting``: only those with conflicting locations,
+:mod:`cachetraj.solvers.conflicts`), each solved by the SCIP configurations of
+``--configs`` (:data:`CONFIGS`) with ``--time-limit`` seconds in the same run; printed:
+proven count, mean time and mean gap per size band and generation; every score is checked
+against the known value (none may beat a proven optimum).
 
     python benchmarks/bench_exact.py                                   # Table I, n = 80
     python benchmarks/bench_exact.py --n 50 --seeds 0 1 2 --loop-cap 30
@@ -58,6 +59,7 @@ ABLATION = {
     "scip-no-restart": {"restart": False},
     "scip-flow-every-node": {"flow_depth": None},
     "scip-no-root-fixing": {"root_fixing": False},
+    "scip-no-conflicts": {"conflicts": False},
 }
 
 #: label -> options of the scip engine, for ``--configs`` (the ablation's and the new ones)
@@ -142,6 +144,15 @@ def oplib_rows(args) -> list[dict]:
             if row["set"].startswith("oplib")
             and args.min_nodes <= int(row["n_nodes"]) <= args.max_nodes
         ]
+    if args.conflicting:
+        from cachetraj.io import read_instance
+        from cachetraj.solvers.conflicts import conflict_matrix
+
+        rows = [
+            row
+            for row in rows
+            if conflict_matrix(read_instance(args.op_dir / row["instance"])).any()
+        ]
     if args.sample is not None and args.sample < len(rows):
         picked = np.random.default_rng(args.sample_seed).choice(len(rows), args.sample, False)
         rows = [rows[k] for k in sorted(picked)]
@@ -225,6 +236,11 @@ def main() -> None:
     parser.add_argument("--max-nodes", type=int, default=10**9)
     parser.add_argument("--sample", type=int, help="this many OPLib instances at random")
     parser.add_argument("--sample-seed", type=int, default=0)
+    parser.add_argument(
+        "--conflicting",
+        action="store_true",
+        help="only the OPLib instances with locations no tour visits together",
+    )
     parser.add_argument("--time-limit", type=float, default=600.0, help="seconds (--oplib-all)")
     parser.add_argument("--configs", nargs="+", choices=list(CONFIGS), default=["scip"])
     parser.add_argument("--csv", type=Path, help="default: results/bench_exact[_oplib].csv")

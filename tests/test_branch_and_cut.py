@@ -44,6 +44,8 @@ CONFIGS = {
     "root-cuts-timed-start": {"trivial": False, "separation_depth": 0, "start_time": 0.02},
     # arcs and visits dropped by the reduced costs of the priced root LP
     "root-fixing": {"trivial": False, "root_fixing": True},
+    # no conflict cliques (root LP and SCIP)
+    "no-conflicts": {"trivial": False, "conflicts": False},
 }
 
 

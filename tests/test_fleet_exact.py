@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import tiny_instances
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_fleet_data import TOP_DIR, tiny
 
+from cachetraj import Instance
 from cachetraj.fleet import UAV, Fleet, check_fleet_result
 from cachetraj.fleet.enumerate import solve_fleet_brute_force
 from cachetraj.fleet.exact import solve_fleet_exact
@@ -40,6 +42,33 @@ def test_exact_matches_brute_force(seed, n, budget, path, k, symmetry):
     brute = solve_fleet_brute_force(instance, fleet)
     assert exact.status == ("infeasible" if brute.status == "infeasible" else "optimal")
     assert exact.score == pytest.approx(brute.score)
+
+
+@settings(max_examples=40, deadline=None)
+@given(instance=tiny_instances(max_n=7), k=st.integers(2, 3))
+def test_exact_matches_brute_force_without_the_triangle_inequality(instance, k):
+    # tiny_instances draws explicit matrices too: a detour may be shorter than a direct hop
+    fleet = Fleet.identical(instance, k)
+    exact = solve_fleet_exact(instance, fleet)
+    check_fleet_result(instance, fleet, exact)
+    brute = solve_fleet_brute_force(instance, fleet)
+    assert exact.status == ("infeasible" if brute.status == "infeasible" else "optimal")
+    assert exact.score == pytest.approx(brute.score)
+
+
+def test_incompatible_pairs_count_detours():
+    # 1 -> 2 directly takes 10, by way of 3 only 2: one UAV visits both (0-1-3-2-0, 4 of
+    # 4), the other the far location 4 (the pair's row once cut this optimum off: 20, not 24)
+    times = np.array(
+        [[0, 1, 1, 5, 2], [1, 0, 10, 1, 9], [1, 10, 0, 1, 9], [5, 1, 1, 0, 9], [2, 9, 9, 9, 0]],
+        dtype=float,
+    )
+    instance = Instance.from_matrix(times, [0, 10, 10, 0, 4], budget=4.0, start=0, end=0)
+    fleet = Fleet.identical(instance, 2)
+    exact = solve_fleet_exact(instance, fleet)
+    check_fleet_result(instance, fleet, exact)
+    assert exact.status == "optimal" and exact.score == pytest.approx(24.0)
+    assert solve_fleet_brute_force(instance, fleet).score == pytest.approx(24.0)
 
 
 def test_exact_with_different_uavs():

@@ -28,9 +28,9 @@ import pyomo.environ as pyo
 
 from cachetraj.errors import InputError
 from cachetraj.fleet.fleet import Fleet
-from cachetraj.instance import BUDGET_TOL, Instance
+from cachetraj.instance import Instance
 from cachetraj.models.utd import build_utd_model
-from cachetraj.paths import shortest_paths
+from cachetraj.solvers.conflicts import conflict_matrix
 
 SYMMETRY = ("score", "lowest", "none")
 
@@ -122,19 +122,12 @@ def build_fleet_model(
 
 
 def incompatible_pairs(instance: Instance, block: pyo.ConcreteModel) -> list[tuple[int, int]]:
-    """Pairs of free visits ``i < j`` that no tour of ``instance`` holds together: both
-    orders ``s -> i -> j -> e`` and ``s -> j -> i -> e`` over the budget (shortest times)."""
-    times = instance.times
-    to = shortest_paths(times, instance.start)[0]
-    back = shortest_paths(times.T, instance.end)[0]
+    """Pairs of free visits ``i < j`` that no tour of ``instance`` holds together
+    (:func:`~cachetraj.solvers.conflicts.conflict_matrix`: shortest times, which a tour's
+    legs can only exceed)."""
+    conflicts = conflict_matrix(instance)
     free = [i for i in block.N if not block.y[i].fixed]
-    limit = instance.budget + BUDGET_TOL
-    pairs = []
-    for a, i in enumerate(free):
-        for j in free[a + 1 :]:
-            if min(to[i] + times[i, j] + back[j], to[j] + times[j, i] + back[i]) > limit:
-                pairs.append((i, j))
-    return pairs
+    return [(i, j) for a, i in enumerate(free) for j in free[a + 1 :] if conflicts[i, j]]
 
 
 def tours_from_model(model: pyo.ConcreteModel) -> list[list[int]]:

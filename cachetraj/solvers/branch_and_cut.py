@@ -55,6 +55,7 @@ from cachetraj.models.utd import (
 from cachetraj.paths import reachable
 from cachetraj.progress import Progress
 from cachetraj.result import Result
+from cachetraj.solvers.conflicts import ConflictCliques, conflict_matrix
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.outcome import EngineOutcome
 from cachetraj.solvers.root_fixing import root_fixing as fix_by_reduced_costs
@@ -827,6 +828,7 @@ def solve_scip(
     visits_first: bool = True,
     start_time: float | None = None,
     root_fixing: bool = True,
+    conflicts: bool = True,
     verbose: bool = False,
 ) -> Result:
     """Optimal UTD tour by SCIP branch-and-cut (the ``scip`` engine of ``exact``).
@@ -858,6 +860,9 @@ verbose
         the pricing as long again), and give SCIP that LP's subtour cuts as rows. Measured
         on 8 OPLib instances of 100-280 nodes (60 s each, one run): 5 proven instead of 4,
         mean gap 10.2 % instead of 15.3 %.
+    conflicts
+        Separate the cliques of locations no tour within the budget visits together
+        (:mod:`cachetraj.solvers.conflicts`), in the root LP and in SCIP.
 
     Returns
     -------
@@ -895,6 +900,11 @@ verbose
         if start_tour is not None:
             stats["incumbent_score"] = instance.tour_score(start_tour)
     arcs, visit_ub, cuts = model_arcs(instance), reachable(instance), []
+    conflict = None
+    if conflicts and not out_of_time():
+        conflict = conflict_matrix(instance, visit_ub)
+        stats["conflict_pairs"] = int(conflict.sum()) // 2
+        conflict = conflict if conflict.any() else None
     root_bound = math.inf
     if root_fixing and start_tour is not None and not out_of_time():
         now = time.perf_counter()
@@ -911,6 +921,7 @@ verbose
             tolerance=tolerance,
             separate_until=min(now + share, deadline),
             deadline=min(now + 2 * share, deadline),
+            conflicts=conflict,
         )
         stats.update({f"root_{key}": value for key, value in fixing.stats.items()})
         stats["root_lp_bound"] = fixing.bound
@@ -943,6 +954,7 @@ verbose
             restart=restart,
             visits_first=visits_first,
             cuts=cuts,
+            conflicts=conflict,
             verbose=verbose,
         )
     stats.update(outcome.stats)
@@ -980,18 +992,27 @@ def _search_on(instance: Instance, tour: list[int], deadline: float, seed: int) 
 
 
 def _search(
-    instance: Instance, arcs: list, visit_ub: np.ndarray, *, deadline: float, **options: Any
+    instance: Instance,
+    arcs: list,
+    visit_ub: np.ndarray,
+    *,
+    deadline: float,
+    conflicts: np.ndarray | None,
+    **options: Any,
 ) -> EngineOutcome:
     """:func:`solve_model` until ``deadline`` (``time.perf_counter()``, ``inf``: none) on the
-    UTD model with only ``arcs`` and the visits outside ``visit_ub`` fixed at 0. The model
-    is freed on return, within the time limit (0.3 s for pr264-gen2-50's full model), not
-    after the clock has stopped."""
+    UTD model with only ``arcs`` and the visits outside ``visit_ub`` fixed at 0, separating
+    the cliques of ``conflicts`` (``None``: none). The model is freed on return, within the
+    time limit (0.3 s for pr264-gen2-50's full model), not after the clock has stopped."""
     model = build_utd_model(instance, arcs=arcs)
     for i in np.flatnonzero(reachable(instance) & ~visit_ub).tolist():
         model.y[i].fix(0)
+    separators = []
+    if conflicts is not None:
+        separators.append(ConflictCliques(model, conflicts, tolerance=options["tolerance"]))
     # the time left once the model is built (2.8 s for pr264-gen2-50's at load 4)
     time_limit = None if np.isinf(deadline) else max(0.0, deadline - time.perf_counter())
-    return solve_model(model, time_limit=time_limit, **options)
+    return solve_model(model, time_limit=time_limit, separators=separators, **options)
 
 
 def _finish(result: Result, bound: float, began: float, stats: dict) -> Result:

@@ -31,6 +31,7 @@ import numpy as np
 
 from cachetraj.instance import Instance
 from cachetraj.models.utd import MODEL_SLACK
+from cachetraj.solvers.conflicts import violated_cliques
 from cachetraj.solvers.fractional import fractional_subtours
 
 #: Most arcs priced in per round (beyond one per location).
@@ -93,7 +94,9 @@ class _RootLP:
         self.times = instance.times[tails, heads] / self.scale
         self.in_lp = np.full(len(tails), -1)  # arc -> its column, or -1
         self.cut_sets: list[np.ndarray] = []
+        self.cut_rows: list[int] = []  # each subtour cut's row (clique rows come between)
         self.cuts: list[tuple[set[int], int]] = []
+        self.cliques: list[list[int]] = []
         self.highs = highspy.Highs()
         self.highs.setOptionValue("output_flag", False)
         # presolve on every re-solve cost 15 times the solve on pr264-gen2-50
@@ -138,13 +141,12 @@ class _RootLP:
         if not len(arcs):
             return
         starts, indices, values = [], [], []
-        first_cut = self.budget_row + 1
         for a in arcs.tolist():
             starts.append(len(indices))
             rows, coefs = self._arc_entries(self.tails[a], self.heads[a], self.times[a])
-            for r, members in enumerate(self.cut_sets):
+            for row, members in zip(self.cut_rows, self.cut_sets, strict=True):
                 if members[self.tails[a]] and not members[self.heads[a]]:
-                    rows.append(first_cut + r)
+                    rows.append(row)
                     coefs.append(1.0)
             indices += rows
             values += coefs
@@ -190,15 +192,25 @@ class _RootLP:
             leaving = columns[inside[self.tails[columns]] & ~inside[self.heads[columns]]]
             indices = [k, *self.in_lp[leaving].tolist()]
             values = [-1.0] + [1.0] * len(leaving)
-            self.highs.addRow(
-                0.0,
-                np.inf,
-                len(indices),
-                np.asarray(indices, dtype=np.int32),
-                np.asarray(values, dtype=float),
-            )
+            self.cut_rows.append(self.highs.getNumRow())
+            self._add_row(0.0, np.inf, indices, values)
             self.cut_sets.append(inside)
             self.cuts.append((set(members), k))
+
+    def add_cliques(self, cliques: list[list[int]]) -> None:
+        """Add ``sum y[k] <= 1`` over each clique of conflicting locations."""
+        for clique in cliques:
+            self._add_row(-np.inf, 1.0, clique, [1.0] * len(clique))
+            self.cliques.append(clique)
+
+    def _add_row(self, lower: float, upper: float, indices: list, values: list) -> None:
+        self.highs.addRow(
+            lower,
+            upper,
+            len(indices),
+            np.asarray(indices, dtype=np.int32),
+            np.asarray(values, dtype=float),
+        )
 
     def solve(self, deadline: float) -> bool:
         """Solve until ``deadline`` (``time.perf_counter()``); whether HiGHS found the optimum."""
@@ -225,8 +237,8 @@ class _RootLP:
         tail_dual[self.s] = pi[self.start_row] - (pi[self.end_row] if self.instance.closed else 0)
         head_dual[self.s] = head_dual[self.e] = pi[self.end_row]
         dual = tail_dual[self.tails] + head_dual[self.heads] + pi[self.budget_row] * self.times
-        for r, members in enumerate(self.cut_sets):
-            weight = pi[self.budget_row + 1 + r]
+        for row, members in zip(self.cut_rows, self.cut_sets, strict=True):
+            weight = pi[row]
             if weight != 0.0:
                 dual += weight * (members[self.tails] & ~members[self.heads])
         return -dual, np.asarray(solution.col_dual)[:n]
@@ -242,6 +254,7 @@ def root_fixing(
     tolerance: float = 0.05,
     separate_until: float = np.inf,
     deadline: float = np.inf,
+    conflicts: np.ndarray | None = None,
 ) -> RootFixing:
     """Solve the root LP over ``arcs`` by pricing and drop what no better tour can use.
 
@@ -264,6 +277,9 @@ def root_fixing(
         then finishes the LP with the cuts it has).
     deadline
         ``time.perf_counter()`` value after which the rounds stop (nothing is dropped then).
+    conflicts
+        :func:`~cachetraj.solvers.conflicts.conflict_matrix`: its violated cliques are
+        separated once no subtour cut is (``None``: none).
 
     Returns
     -------
@@ -283,9 +299,14 @@ def root_fixing(
             values.append(lp.value())
         separating = time.perf_counter() < separate_until and not _stalled(values)
         found = _separate(lp, tolerance) if separating else []
-        cut = bool(found)
         if found:
             lp.add_cuts(found)
+        elif separating and conflicts is not None:
+            cliques = violated_cliques(lp.point()[2], conflicts, tolerance=tolerance)
+            lp.add_cliques(cliques)
+            found = cliques
+        cut = bool(found)
+        if found:
             continue
         arc_costs, visit_costs = lp.reduced_costs()
         outside = lp.in_lp < 0
@@ -309,6 +330,7 @@ def root_fixing(
     stats.update(
         converged=converged,
         cuts=len(lp.cuts),
+        cliques=len(lp.cliques),
         lp_arcs=int((lp.in_lp >= 0).sum()),
         arcs_dropped=int((~keep_arcs).sum()),
         visits_dropped=int((np.asarray(visit_ub, dtype=bool) & ~keep_visits).sum()),
