@@ -43,6 +43,7 @@ from cachetraj.instance import Instance
 from cachetraj.models.utd import check_model_size
 from cachetraj.paths import reachable
 from cachetraj.result import Result
+from cachetraj.solvers.conflicts import ConflictCliques, conflict_matrix
 from cachetraj.solvers.outcome import Incumbent, proven
 
 #: Seconds of the ``joint`` heuristic that gives the exact solve its first incumbent.
@@ -191,8 +192,12 @@ def scip_adapter(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: boo
     if warm_start:
         cache = cache_for_tour(model.catalogue, incumbent.tour, model.instance)
         options["start_values"] = start_values(model, incumbent.tour, cache)
-    if model.rewards == "location":
-        options["separators"] = [RewardSeparator(model)]
+    separators: list = [RewardSeparator(model)] if model.rewards == "location" else []
+    # delivery only lengthens tours: locations in conflict by their flights stay so
+    conflicts = conflict_matrix(model.instance)
+    if conflicts.any():
+        separators.append(ConflictCliques(model, conflicts))
+    options["separators"] = separators
     return solve_model, options
 
 

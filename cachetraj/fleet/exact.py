@@ -25,6 +25,7 @@ from cachetraj.fleet.model import build_fleet_model, tours_from_model
 from cachetraj.fleet.result import FleetResult
 from cachetraj.instance import Instance
 from cachetraj.solvers.branch_and_cut import solve_scip_model, tour_start
+from cachetraj.solvers.conflicts import ConflictCliques, conflict_matrix
 from cachetraj.solvers.outcome import proven
 
 METHOD = "fleet-exact/scip"
@@ -39,6 +40,7 @@ def solve_fleet_exact(
     incumbent: bool = True,
     symmetry: str = "lowest",
     incompatible: bool = True,
+    conflicts: bool = True,
     strengthen: bool = False,
     fractional: bool = True,
     tolerance: float = 0.05,
@@ -65,6 +67,9 @@ def solve_fleet_exact(
         ``score`` (collected scores non-increasing) or ``none``.
     incompatible
         Add the pairwise incompatibility rows of :func:`.model.incompatible_pairs`.
+    conflicts
+        Separate, for each UAV, the cliques of locations no tour of its own visits together
+        (:mod:`cachetraj.solvers.conflicts`; stronger than the pairs).
     strengthen
         Add the 2-cycle cuts of each UAV
         (:func:`~cachetraj.solvers.branch_and_cut.add_two_cycle_cuts`).
@@ -110,6 +115,7 @@ def solve_fleet_exact(
         time_limit=remaining,
         seed=seed,
         start_tours=None if start_tours is None else _ordered(model, fleet, start_tours, symmetry),
+        conflicts=conflicts,
         strengthen=strengthen,
         fractional=fractional,
         tolerance=tolerance,
@@ -157,6 +163,7 @@ def solve_fleet_model(
     seed: int = 0,
     start_tours: Sequence[Sequence[int]] | None = None,
     start_values: Sequence[tuple[Any, float]] = (),
+    conflicts: bool = True,
     strengthen: bool = False,
     fractional: bool = True,
     tolerance: float = 0.05,
@@ -171,10 +178,16 @@ def solve_fleet_model(
     Returns ``(status, tours, objective)``: ``optimal``, ``time_limit`` or ``infeasible``;
     the best solution's tours (instance indices, one per UAV, ``None`` without a solution)
     and objective value; the solution is loaded into the model. SCIP's figures and its
-    ``bound`` go to ``stats``.
+    ``bound`` go to ``stats``. With ``conflicts`` each UAV's conflict cliques are separated
+    (:class:`~cachetraj.solvers.conflicts.ConflictCliques`).
     """
     stats = {} if stats is None else stats
     stats["incompatible_rows"] = len(model.incompatible)
+    separators = []
+    for k, block in enumerate(model.blocks if conflicts else ()):
+        matrix = conflict_matrix(model.fleet.instance_of(model.instance, k))
+        if matrix.any():
+            separators.append(ConflictCliques(block, matrix, tolerance=tolerance))
     outcome = solve_scip_model(
         model,
         blocks=list(model.blocks),
@@ -187,6 +200,7 @@ def solve_fleet_model(
         flow_depth=flow_depth,
         restart=restart,
         branch_first=[model.z[i] for i in model.optional],
+        separators=separators,
         heuristics=heuristics,
         verbose=verbose,
     )
