@@ -98,7 +98,7 @@ def run_exact(args) -> None:
         }
         _append(out, row)
         print(
-            f"{name:10s} {result.status:10s} {result.score:7g} bound {result.bound:9.2f} "
+            f"{name:10s} {result.status:10s} {result.score:7g} bound {result.bound or 0:9.2f} "
             f"{elapsed:6.1f} s nodes {row['nodes']}",
             flush=True,
         )
