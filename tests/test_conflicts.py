@@ -37,6 +37,18 @@ def test_conflicting_pairs_are_never_visited_together(instance):
             assert not visits_both(instance, i, j)
 
 
+def test_a_detour_shorter_than_the_direct_hop_is_no_conflict():
+    # 1 -> 2 takes 10 directly, 2 by way of 3: the tour 0-1-3-2-0 (4) visits both
+    times = np.array(
+        [[0, 1, 1, 5, 2], [1, 0, 10, 1, 9], [1, 10, 0, 1, 9], [5, 1, 1, 0, 9], [2, 9, 9, 9, 0]],
+        dtype=float,
+    )
+    instance = Instance.from_matrix(times, [0, 10, 10, 0, 4], budget=4.0, start=0, end=0)
+    conflicts = conflict_matrix(instance)
+    assert visits_both(instance, 1, 2) and not conflicts[1, 2]
+    assert conflicts[1, 4] and not visits_both(instance, 1, 4)
+
+
 @settings(max_examples=80, deadline=None)
 @given(
     points=st.lists(
