@@ -97,8 +97,9 @@ def run_exact(args) -> None:
             "cap_s": args.cap,
         }
         _append(out, row)
+        bound = "-" if result.bound is None else f"{result.bound:.2f}"  # none if infeasible
         print(
-            f"{name:10s} {result.status:10s} {result.score:7g} bound {result.bound or 0:9.2f} "
+            f"{name:10s} {result.status:10s} {result.score:7g} bound {bound:>9s} "
             f"{elapsed:6.1f} s nodes {row['nodes']}",
             flush=True,
         )

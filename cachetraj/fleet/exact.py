@@ -25,7 +25,7 @@ from cachetraj.fleet.model import build_fleet_model, tours_from_model
 from cachetraj.fleet.result import FleetResult
 from cachetraj.instance import Instance
 from cachetraj.solvers.branch_and_cut import solve_scip_model, tour_start
-from cachetraj.solvers.conflicts import ConflictCliques, conflict_matrix
+from cachetraj.solvers.conflicts import ConflictCliques
 from cachetraj.solvers.outcome import proven
 
 METHOD = "fleet-exact/scip"
@@ -183,11 +183,11 @@ def solve_fleet_model(
     """
     stats = {} if stats is None else stats
     stats["incompatible_rows"] = len(model.incompatible)
-    separators = []
-    for k, block in enumerate(model.blocks if conflicts else ()):
-        matrix = conflict_matrix(model.fleet.instance_of(model.instance, k))
-        if matrix.any():
-            separators.append(ConflictCliques(block, matrix, tolerance=tolerance))
+    separators = [
+        ConflictCliques(block, matrix, tolerance=tolerance)
+        for block, matrix in zip(model.blocks, model.conflicts, strict=True)
+        if conflicts and matrix.any()
+    ]
     outcome = solve_scip_model(
         model,
         blocks=list(model.blocks),

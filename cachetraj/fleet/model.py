@@ -77,10 +77,11 @@ def build_fleet_model(
     for k, block in enumerate(blocks):
         m.add_component(f"uav{k}", block)
     m.blocks = blocks
+    m.conflicts = uav_conflicts(instance, fleet)
     m.incompatible = pyo.ConstraintList()
     if incompatible:
-        for k, block in enumerate(blocks):
-            for i, j in incompatible_pairs(fleet.instance_of(instance, k), block):
+        for conflicts, block in zip(m.conflicts, blocks, strict=True):
+            for i, j in incompatible_pairs(conflicts, block):
                 m.incompatible.add(block.y[i] + block.y[j] <= 1)
     optional = [int(i) for i in fleet.optional(instance)]
     m.optional = pyo.Set(initialize=optional, ordered=True)
@@ -121,11 +122,21 @@ def build_fleet_model(
     return m
 
 
-def incompatible_pairs(instance: Instance, block: pyo.ConcreteModel) -> list[tuple[int, int]]:
-    """Pairs of free visits ``i < j`` that no tour of ``instance`` holds together
-    (:func:`~cachetraj.solvers.conflicts.conflict_matrix`: shortest times, which a tour's
-    legs can only exceed)."""
-    conflicts = conflict_matrix(instance)
+def uav_conflicts(instance: Instance, fleet: Fleet) -> list:
+    """Each UAV's :func:`~cachetraj.solvers.conflicts.conflict_matrix` on its own instance
+    (one matrix per group of interchangeable UAVs, shared by the group)."""
+    matrices: list = [None] * fleet.size
+    for group in fleet.identical_groups():
+        matrix = conflict_matrix(fleet.instance_of(instance, group[0]))
+        for k in group:
+            matrices[k] = matrix
+    return matrices
+
+
+def incompatible_pairs(conflicts, block: pyo.ConcreteModel) -> list[tuple[int, int]]:
+    """Pairs of free visits ``i < j`` of a UAV's ``block`` that no tour of that UAV holds
+    together, by its :func:`uav_conflicts` matrix (shortest times, which a tour's legs can
+    only exceed)."""
     free = [i for i in block.N if not block.y[i].fixed]
     return [(i, j) for a, i in enumerate(free) for j in free[a + 1 :] if conflicts[i, j]]
 
