@@ -16,6 +16,11 @@ best pair over ``most-popular``. Prints a table and a summary, writes a CSV.
 
     python benchmarks/bench_caching.py --grid paper --n 30 50 --files 20 100 --seeds 1
     python benchmarks/bench_caching.py --grid large --time-limit 300   # n = 80, F = 500
+
+With ``--optima`` CSVs of earlier runs, the exact solves are skipped and the heuristics are
+measured against the optima proven there (the best reward found there or now elsewhere):
+
+    python benchmarks/bench_caching.py --optima benchmarks/results/bench_caching_paper_3seeds.csv
 """
 
 from __future__ import annotations
@@ -72,6 +77,7 @@ def run_one(
     forms: list[str],
     heuristic_time: float,
     cli: bool,
+    known: dict | None = None,
 ) -> dict:
     budget = budget_for(n, seed, fit)
     instance = paper_instance(n, budget, seed=seed)
@@ -117,7 +123,12 @@ def run_one(
         )
     proven = [results[form].score for form in forms if results[form].status == "optimal"]
     best = max(result.score for result in results.values())
+    if known is not None:  # an earlier run's exact solve of this point
+        if known["optimum"] is not None:
+            proven.append(known["optimum"])
+        best = max(best, known["best"])
     row["optimum"] = round(proven[0], 4) if proven else None
+    best = proven[0] if proven else best
     scores = {label: results[label].score for label in HEURISTICS}
     if cli:
         scores["joint-cli"] = _cli_joint(
@@ -204,9 +215,17 @@ def main(argv=None) -> int:
     parser.add_argument("--heuristic-time", type=float, default=1.0, help="seconds per heuristic")
     parser.add_argument("--cli", action="store_true", help="also run joint through the CLI")
     parser.add_argument(
+        "--optima",
+        type=Path,
+        nargs="+",
+        help="CSVs of earlier runs: no exact solves, heuristics against their optima",
+    )
+    parser.add_argument(
         "--out", type=Path, default=Path(__file__).parent / "results" / "bench_caching.csv"
     )
     args = parser.parse_args(argv)
+    known = read_optima(args.optima) if args.optima else None
+    forms = [] if known is not None else args.forms
     sizes, catalogues = GRIDS[args.grid]
     grid = list(
         itertools.product(
@@ -222,19 +241,44 @@ def main(argv=None) -> int:
     rows = []
     began = time.perf_counter()
     for point in tqdm(grid, desc="caching instances"):
+        if known is not None and _key(*point) not in known:
+            continue  # no earlier solve to measure against
         rows.append(
             run_one(
                 *point,
                 time_limit=args.time_limit,
-                forms=args.forms,
+                forms=forms,
                 heuristic_time=args.heuristic_time,
                 cli=args.cli,
+                known=None if known is None else known[_key(*point)],
             )
         )
         _write(rows, args.out)  # after every instance: a long run keeps what it measured
-    print_table(rows, args.forms)
+    print_table(rows, forms)
     print(f"\n{len(rows)} instances in {time.perf_counter() - began:.0f} s; CSV: {args.out}")
     return 0
+
+
+def _key(n, files, capacity, fit, locality, seed) -> tuple:
+    return int(n), int(files), float(capacity), round(float(fit), 4), float(locality), int(seed)
+
+
+def read_optima(paths: list[Path]) -> dict[tuple, dict]:
+    """Per grid point of earlier runs: the proven optimum (``None`` if none proved it) and
+    the best reward found by any method."""
+    known: dict[tuple, dict] = {}
+    for path in paths:
+        with open(path, newline="") as handle:
+            for row in csv.DictReader(handle):
+                point = [row[k] for k in ("n", "files", "capacity", "fit", "locality", "seed")]
+                entry = known.setdefault(_key(*point), {"optimum": None, "best": 0.0})
+                for key, value in row.items():
+                    if key.endswith("_reward") and value:
+                        entry["best"] = max(entry["best"], float(value))
+                        form = key[: -len("_reward")]
+                        if row.get(f"{form}_status") == "optimal":
+                            entry["optimum"] = float(value)
+    return known
 
 
 def _write(rows: list[dict], out: Path) -> None:

@@ -66,7 +66,7 @@ def joint(
     *,
     time_limit: float | None = None,
     seed: int = 0,
-    tour_iterations: int = 60,
+    tour_iterations: int = 30,
     max_rounds: int | None = None,
 ) -> Result:
     """Tour and cache by iterated cache perturbation and tour search (module docstring).
