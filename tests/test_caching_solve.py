@@ -409,3 +409,22 @@ def test_joint_takes_the_sparse_path_at_scale(monkeypatch, medium):
     result = solve_caching(instance, catalogue, method="joint", time_limit=0.5)
     assert result.method == "joint" and result.stats["large"] is True
     checked(instance, catalogue, result)
+
+
+def test_scip_engine_branches_with_the_joint_models_reliability(monkeypatch, medium):
+    import cachetraj.solvers.branch_and_cut as branch_and_cut
+    from cachetraj.caching.exact import RELIABILITY
+
+    seen = []
+    original = branch_and_cut.solve_scip_model
+
+    def recording(*args, **kwargs):
+        seen.append(kwargs["reliability"])
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(branch_and_cut, "solve_scip_model", recording)
+    instance, catalogue = medium
+    result = solve_caching(instance, catalogue, method="exact", start_tour_method="greedy")
+    assert seen == [RELIABILITY]
+    assert result.status == "optimal"
+    checked(instance, catalogue, result)

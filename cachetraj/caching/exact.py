@@ -48,6 +48,10 @@ from cachetraj.solvers.outcome import Incumbent, proven
 
 #: Seconds of the ``joint`` heuristic that gives the exact solve its first incumbent.
 START_TIME = 1.0
+#: SCIP's strong-branching reliability on the joint model (its default is 5). Measured on
+#: the 36 points of the 50 x 100 grid (one interleaved run): median 11.1 -> 8.9 s, the same
+#: 34 proven; strong branching at the root had taken half the time of a 10 s proof.
+RELIABILITY = 1.0
 
 
 def solve_exact(
@@ -188,7 +192,10 @@ def _solve_model(
 def scip_adapter(model: pyo.ConcreteModel, incumbent: Incumbent, warm_start: bool):
     from cachetraj.solvers.branch_and_cut import solve_model
 
-    options: dict[str, Any] = {"start_tour": incumbent.tour if warm_start else None}
+    options: dict[str, Any] = {
+        "start_tour": incumbent.tour if warm_start else None,
+        "reliability": RELIABILITY,
+    }
     if warm_start:
         cache = cache_for_tour(model.catalogue, incumbent.tour, model.instance)
         options["start_values"] = start_values(model, incumbent.tour, cache)

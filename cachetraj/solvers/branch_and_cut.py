@@ -456,6 +456,7 @@ def solve_model(
     flow_depth: int | None = 0,
     separation_depth: int | None = None,
     restart: bool = True,
+    reliability: float | None = None,
     visits_first: bool = True,
     separators: Sequence[RowSeparator] = (),
     start_values: Iterable[tuple[Any, float]] = (),
@@ -493,6 +494,9 @@ def solve_model(
         integer points only (``None``: every level).
     restart
         Let SCIP restart once after the root (see :func:`_set_parameters`).
+    reliability
+        Strong branchings on a variable before its pseudo-costs are trusted (SCIP's
+        ``branching/relpscost/maxreliable``; ``None``: SCIP's default, 5).
     visits_first
         Branch on visit variables ``y`` before arc variables.
     separators
@@ -535,6 +539,7 @@ def solve_model(
         flow_depth=flow_depth,
         separation_depth=separation_depth,
         restart=restart,
+        reliability=reliability,
         visits_first=visits_first,
         cuts=list(cuts),
         separators=separators,
@@ -565,6 +570,7 @@ def solve_scip_model(
     flow_depth: int | None = 0,
     separation_depth: int | None = None,
     restart: bool = True,
+    reliability: float | None = None,
     visits_first: bool = True,
     branch_first: Iterable[Any] = (),
     cuts: Sequence[tuple[set[int], int]] = (),
@@ -591,8 +597,8 @@ def solve_scip_model(
     start
         A start solution as ``(Pyomo variable, value)`` pairs (:func:`tour_start` for a
         tour); SCIP completes a partial one.
-    fractional, strengthen, tolerance, flow_depth, separation_depth, restart, visits_first, \
-separators
+    fractional, strengthen, tolerance, flow_depth, separation_depth, restart, reliability, \
+visits_first, separators
         As for :func:`solve_model` (the 2-cycle cuts and the visit priority on every block).
     branch_first
         Pyomo variables branched on before the visit variables.
@@ -673,6 +679,8 @@ separators
         )
         plugins.append(plugin)
     _set_parameters(scip, translation, seed, restart=restart)
+    if reliability is not None:
+        scip.setRealParam("branching/relpscost/maxreliable", reliability)
     if not heuristics:
         scip.setHeuristics(SCIP_PARAMSETTING.OFF)
     if progress is not None:
