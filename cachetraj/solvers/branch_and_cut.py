@@ -678,9 +678,7 @@ visits_first, separators
             maxbounddist=1.0,
         )
         plugins.append(plugin)
-    _set_parameters(scip, translation, seed, restart=restart)
-    if reliability is not None:
-        scip.setRealParam("branching/relpscost/maxreliable", reliability)
+    _set_parameters(scip, translation, seed, restart=restart, reliability=reliability)
     if not heuristics:
         scip.setHeuristics(SCIP_PARAMSETTING.OFF)
     if progress is not None:
@@ -769,7 +767,9 @@ def _plain_bound(value: float, translation: Translation) -> float | None:
     return float(value) + translation.objective_constant
 
 
-def _set_parameters(scip, translation: Translation, seed: int, *, restart: bool) -> None:
+def _set_parameters(
+    scip, translation: Translation, seed: int, *, restart: bool, reliability: float | None
+) -> None:
     # SCIP's feasibility test is relative to a row's side: keep the budget row's absolute
     # slack within BUDGET_TOL / 10 so that its tours pass the checker.
     feastol = min(1e-6, max(1e-10, 0.1 * BUDGET_TOL / max(1.0, translation.largest_side)))
@@ -788,6 +788,8 @@ def _set_parameters(scip, translation: Translation, seed: int, *, restart: bool)
     # most arcs there (90 % and more of them on the paper's and OPLib instances), and only a
     # restart takes them out of the LP; the subtour cuts found so far carry over as rows.
     scip.setIntParam("presolving/maxrestarts", 1 if restart else 0)
+    if reliability is not None:
+        scip.setRealParam("branching/relpscost/maxreliable", reliability)
     # With a heuristic tour as start these heuristics found nothing in our runs, and on
     # kroA150 (22 350 arcs) they took 12 of SCIP's 30 s.
     for name in ("farkasdiving", "randrounding", "shifting"):
