@@ -58,6 +58,8 @@ START_ITERATIONS = 10
 #: Largest share of the time limit for each start's tour search, and for a round's.
 START_SHARE = 0.2
 ROUND_SHARE = 0.05
+#: Share of the time limit kept for the last tour search, on the best pair's cache.
+POLISH_SHARE = 0.2
 
 
 def joint(
@@ -121,7 +123,9 @@ def joint(
 
     empty = np.array(first)
 
-    def plan(cache: list[int], tour: np.ndarray, start: bool = False) -> np.ndarray:
+    def plan(
+        cache: list[int], tour: np.ndarray, start: bool = False, polish: bool = False
+    ) -> np.ndarray:
         rewards = catalogue.location_rewards(cache)
         if catalogue.has_delivery:
             carrying = delivery.folded(instance, catalogue, cache)  # the caches are deliverable
@@ -131,8 +135,11 @@ def joint(
             data = TourData.of(carrying.times, rewards, carrying.budget)
         else:
             data = TourData.of(times, rewards, budget)
-        iterations = START_ITERATIONS * tour_iterations if start else tour_iterations
-        until = min(deadline, time.perf_counter() + (start_slice if start else round_slice))
+        iterations = START_ITERATIONS * tour_iterations if start or polish else tour_iterations
+        if polish:  # the rest of the time, if there is a time limit
+            until, iterations = deadline, (iterations if time_limit is None else None)
+        else:
+            until = min(deadline, time.perf_counter() + (start_slice if start else round_slice))
         return search(data, tour, rng, until, iterations)[0]
 
     def pair(tour: np.ndarray) -> tuple[np.ndarray, list[int], float]:
@@ -151,7 +158,8 @@ def joint(
     best = max(candidates, key=lambda c: c[2])
     current = best
     rounds = best_round = stale = 0
-    while time.perf_counter() < deadline and (max_rounds is None or rounds < max_rounds):
+    rounds_end = deadline - POLISH_SHARE * time_limit if time_limit is not None else np.inf
+    while time.perf_counter() < rounds_end and (max_rounds is None or rounds < max_rounds):
         rounds += 1
         stale += 1
         tour = current[0]
@@ -175,6 +183,12 @@ def joint(
             current = (tour, cache_again, reward)
         if stale and stale % RESTART_AFTER == 0:
             current = best
+    # the rounds' tour searches are short: the best cache's tour gets a start's search
+    # from the best tour, so a cache the rounds settle on early is not left with a weaker
+    # tour than the most-popular baseline's full search gives it
+    polished = pair(plan(best[1], best[0], polish=True))
+    if polished[2] > best[2] * (1 + 1e-12):
+        best = polished
     return caching_result(
         instance,
         catalogue,
