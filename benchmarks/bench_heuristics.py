@@ -16,8 +16,9 @@ proven optima, or best known. Beside ``heuristic`` in this process: ``--long-tim
 second, longer run), ``--cli`` (the same time through ``python -m cachetraj solve --json``
 in a fresh process each run), ``--baseline FOLDER`` (the heuristic of another copy of the
 package, e.g. ``git archive main cachetraj``, in a warm worker process), PyVRP (unless
-``--no-pyvrp``) and, for reference, the EA4OP tours shipped with OPLib. One table per size
-band (below 100, 100-199, 200-400 nodes).
+``--no-pyvrp``), ``--workers N`` (the heuristic with N searches in threads, at both times
+and through the CLI, labelled ``heuristic-wN``) and, for reference, the EA4OP tours shipped
+with OPLib. One table per size band (below 100, 100-199, 200-400 nodes).
 
 ``--large`` instead runs 1 000 and 10 000 locations: time, peak memory (tracemalloc, in a
 separate run) and score of the candidate-list ``heuristic`` against ``greedy-added`` (which
@@ -28,7 +29,7 @@ Usage::
     python benchmarks/bench_heuristics.py --seeds 5 --time 0.5 --runs 3
     python benchmarks/bench_heuristics.py --oplib --time 1 --runs 1
     python benchmarks/bench_heuristics.py --oplib --time 1 --long-time 5 --cli \\
-        --baseline /tmp/main-copy --min-nodes 200
+        --baseline /tmp/main-copy --min-nodes 200 --workers 2
     python benchmarks/bench_heuristics.py --large --time 10
 """
 
@@ -320,12 +321,16 @@ def ea4op_scores(op_dir: Path) -> dict[str, float]:
         }
 
 
-def cli_solve(path: Path, time_limit: float, seed: int) -> tuple[float, float, dict]:
+def cli_solve(
+    path: Path, time_limit: float, seed: int, workers: int = 1
+) -> tuple[float, float, dict]:
     """``python -m cachetraj solve PATH --method heuristic --json`` in a fresh process:
     ``(score, process seconds, stats)``. The process imports the package this script runs
     (``PYTHONPATH`` as given)."""
     command = [sys.executable, "-m", "cachetraj", "solve", str(path), "--method", "heuristic"]
     command += ["--time-limit", f"{time_limit:g}", "--seed", str(seed), "--json"]
+    if workers > 1:
+        command += ["--workers", str(workers)]
     began = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, check=True)
     record = json.loads(done.stdout)
@@ -382,6 +387,19 @@ def oplib_entries(args, path: Path, instance: Instance, run: int, baseline) -> l
         entries.append(("heuristic-cli", score, seconds))
     if baseline is not None:
         entries.append(("baseline", *baseline.solve(path, args.time, run)))
+    if args.workers:
+        label = f"heuristic-w{args.workers}"
+        for seconds in (args.time, args.long_time):
+            if seconds:
+                result = solve(
+                    instance, "heuristic", time_limit=seconds, seed=run, workers=args.workers
+                )
+                score = check_result(instance, result).score
+                suffix = "" if seconds == args.time else f"@{seconds:g}s"
+                entries.append((label + suffix, score, result.runtime_s))
+        if args.cli:
+            score, seconds, _ = cli_solve(path, args.time, run, args.workers)
+            entries.append((f"{label}-cli", score, seconds))
     if not args.no_pyvrp:
         found = pyvrp_solve(instance, args.time, run)
         if found is not None:
@@ -484,6 +502,9 @@ def main() -> None:
         "--baseline", type=Path, default=None, help="OPLib: also this copy of the package"
     )
     parser.add_argument("--no-pyvrp", action="store_true", help="OPLib: leave PyVRP out")
+    parser.add_argument(
+        "--workers", type=int, help="OPLib: also the heuristic with this many workers"
+    )
     parser.add_argument("--tag", default="", help="OPLib: suffix of the CSV name")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument(

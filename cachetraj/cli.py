@@ -176,6 +176,13 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
         "answer on any machine; a fleet: N rounds of its fleet search); exact solves keep "
         "--time-limit",
     )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="method heuristic: N searches side by side in threads, one per core, the best "
+        "tour kept (default 1)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
     parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
@@ -223,6 +230,8 @@ def run_solve(args: argparse.Namespace) -> int:
         raise InputError(f"must be non-negative, got {args.seed}", field="--seed")
     if args.max_iterations is not None and args.max_iterations < 1:
         raise InputError(f"must be positive, got {args.max_iterations}", field="--max-iterations")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"must be positive, got {args.workers}", field="--workers")
 
     # Until the solve begins, a signal is held, then ends the command (one line, exit 130):
     # imports, reading and loading (or, after a change, compiling) the machine code cannot
@@ -232,10 +241,12 @@ def run_solve(args: argparse.Namespace) -> int:
 
         top = is_fleet_file(args.path)
     if top:  # a Team Orienteering file: its whole fleet is solved
+        _single_uav_only(args)
         return run_top_solve(args)
     with interrupt.holding_signals():
         instance, catalogue, unit, altitude, fleet = _load(args.path)
     if fleet is not None:  # a scenario with a [fleet] table or [[uav]] tables
+        _single_uav_only(args)
         return run_fleet_solve(args, instance, fleet, catalogue, unit, altitude)
     with interrupt.holding_signals():
         check_distinct(solve_outputs(args, [(path, "--export") for path in args.export]))
@@ -304,7 +315,8 @@ PROVING = ("exact", "highs-loop", "brute-force")
 def _solver(args: argparse.Namespace, catalogue: Any):
     """The solve to run, with the method, its options and the engine checked before any work
     starts (by the same registries as the Python API and the sweeps)."""
-    options = {} if args.engine is None else {"engine": args.engine}
+    given = {"engine": args.engine, "workers": args.workers}
+    options = {option: value for option, value in given.items() if value is not None}
     if args.max_iterations is not None and args.method not in PROVING:
         args.time_limit = None  # the iteration budget is the stopping rule
     if catalogue is not None:
@@ -336,10 +348,19 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     return solver
 
 
+def _single_uav_only(args: argparse.Namespace) -> None:
+    if args.workers is not None:
+        raise InputError("applies to one UAV's heuristic, not to a fleet", field="--workers")
+
+
 def _check_method(args: argparse.Namespace, methods: Any, engines: Any, options: dict) -> None:
-    """``--method`` registered, ``--engine`` (if given) an option it takes and registered."""
-    methods.check(args.method, field="--method")
-    methods.check_options(args.method, options, field="--engine")
+    """``--method`` registered, ``--engine`` and ``--workers`` (if given) options it takes,
+    the engine registered."""
+    # the method's module is imported here, before the solve's output redirection: the
+    # HiGHS loop's Pyomo output capture deadlocked when first imported inside it
+    methods.get(args.method, field="--method")
+    for option in options:
+        methods.check_options(args.method, [option], field=f"--{option}")
     if args.engine is not None:
         engines.check(args.engine, field="--engine")
 

@@ -40,6 +40,9 @@ _drop_stale_machine_code(Path(__file__).parent)
 
 #: Compile without Python objects, keep the machine code on disk for the next process.
 jit = numba.njit(cache=True)
+#: The same, releasing the GIL while it runs: for the entry points that run in threads side
+#: by side (only an entry point's flag counts; what it calls runs inside it).
+jit_nogil = numba.njit(cache=True, nogil=True)
 
 
 @jit

@@ -211,6 +211,12 @@ def test_bad_scenarios_exit_2_with_one_line(capsys, tmp_path, toml, csv_text, me
         (["--budget", "nan"], "--budget: must be a non-negative number"),
         (["--time-limit", "0"], "--time-limit: must be a positive number"),
         (["--seed", "-2"], "--seed: must be non-negative"),
+        (["--method", "heuristic", "--workers", "0"], "--workers: must be positive, got 0"),
+        (
+            ["--method", "greedy", "--workers", "2"],
+            "--workers: method 'greedy' takes no option 'workers'",
+        ),
+        (["--workers", "2"], "takes no option 'workers'"),
         (["--csv", "/no/such/folder/t.csv"], "folder '/no/such/folder' does not exist"),
         (["--plot", "tour.xyz"], "unknown image format '.xyz'"),
     ],

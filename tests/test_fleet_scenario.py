@@ -287,3 +287,11 @@ def test_fleet_codesign_with_delivery_time_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "uav.rate_mbps: fleet co-design does not model the delivery time" in err
     assert err.count("\n") == 1
+
+
+def test_workers_are_refused_for_a_fleet(capsys):
+    path = SCENARIOS / "fleet.toml"
+    assert main(["solve", str(path), "--method", "heuristic", "--workers", "2"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert "--workers: applies to one UAV's heuristic, not to a fleet" in err

@@ -231,6 +231,27 @@ def test_same_seed_same_tour():
     assert first.stats == again.stats
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_workers_keep_the_first_search_and_are_reproducible(seed):
+    # worker 0 runs the one-worker search (same seed, same iterations): never worse than it
+    instance = _paper_like(60, 6, seed=seed)
+    alone = solve(instance, "heuristic", seed=seed, max_iterations=15)
+    together = solve(instance, "heuristic", seed=seed, max_iterations=15, workers=3)
+    again = solve(instance, "heuristic", seed=seed, max_iterations=15, workers=3)
+    for result in (alone, together):
+        check_result(instance, result)
+    assert together.score >= alone.score - 1e-9
+    assert together.tour == again.tour
+    assert together.stats["workers"] == 3
+    assert together.stats["iterations"] == 3 * alone.stats["iterations"]
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True])
+def test_workers_must_be_a_positive_integer(workers):
+    with pytest.raises(InputError, match="workers"):
+        solve(_paper_like(10, 6, seed=0), "heuristic", max_iterations=1, workers=workers)
+
+
 def test_improvements_never_lose_their_start():
     # greedy-2opt starts from the paper's greedy tour, the search from the added-time greedy
     for budget in (4, 8):

@@ -87,6 +87,21 @@ def test_a_signal_stops_a_solve_in_process(method, number):
         assert result.bound is not None and result.gap is not None
 
 
+def test_a_signal_stops_every_worker():
+    # the searches in threads read the same clock: all stop, the best tour comes back
+    instance = paper_instance(150, budget_min=8.0, seed=2)
+    solve(instance, "heuristic", max_iterations=5)
+    timer = _kill_soon(1.0)
+    began = time.perf_counter()
+    try:
+        result = solve(instance, "heuristic", time_limit=60, workers=2)
+    finally:
+        timer.join()
+    assert time.perf_counter() - began < 10
+    assert result.status == "interrupted" and result.stats["workers"] == 2
+    check(instance, list(result.tour))
+
+
 def _signal_cli(args, delay, number, timeout=20.0):
     process = start_cli(args)
     return signal_and_wait(process, delay, number, timeout)

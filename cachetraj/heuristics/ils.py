@@ -62,6 +62,7 @@ def heuristic(
     max_iterations: int | None = None,
     initial: Sequence[Hashable] | None = None,
     large: bool | None = None,
+    workers: int = 1,
 ) -> Result:
     """Best tour found by iterated local search within the time or iteration budget.
 
@@ -87,14 +88,20 @@ def heuristic(
         Use the candidate-list search of :mod:`.large` (no dense matrix; needs coordinates).
         ``None``: when the instance has coordinates and more than :data:`DENSE_LIMIT`
         locations.
+    workers
+        Searches run side by side in threads, one per core, each with its own seed drawn
+        from ``seed`` and the whole time limit (and ``max_iterations``); the best tour is
+        returned. Not used by the large-instance search.
 
     Returns
     -------
     Result
         Status ``feasible`` (no bound), or ``infeasible`` if even ``(start, end)`` is over the
-        budget. ``stats`` holds the iterations run, the one that found the best tour and
-        ``load_s``.
+        budget. ``stats`` holds the iterations run (summed over the workers), the one that
+        found the best tour, ``workers`` and ``load_s``.
     """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"must be a positive integer, got {workers!r}", field="workers")
     if large is None:
         large = instance.n > DENSE_LIMIT and instance.coords is not None
     load_s = 0.0 if large else warm_up()
@@ -106,6 +113,7 @@ def heuristic(
         initial=initial,
         large=large,
         load_s=load_s,
+        workers=workers,
     )
 
 
@@ -118,6 +126,7 @@ def _heuristic(
     initial: Sequence[Hashable] | None,
     large: bool,
     load_s: float = 0.0,
+    workers: int = 1,
 ) -> Result:
     began = time.perf_counter()
     if max_iterations is None and _WORK_LIMIT.get() is not None:
@@ -133,14 +142,21 @@ def _heuristic(
     if t is None:
         return Result.infeasible("heuristic", runtime_s=time.perf_counter() - began)
     data = TourData.of(instance.times, instance.scores, instance.budget)
-    best, iterations, found = search(data, t, np.random.default_rng(seed), deadline, max_iterations)
+    best, iterations, found = search(
+        data, t, np.random.default_rng(seed), deadline, max_iterations, workers
+    )
     return Result.from_indices(
         instance,
         best,
         method="heuristic",
         status="feasible",
         runtime_s=time.perf_counter() - began,
-        stats={"iterations": iterations, "best_iteration": found, "load_s": load_s},
+        stats={
+            "iterations": iterations,
+            "best_iteration": found,
+            "workers": workers,
+            "load_s": load_s,
+        },
     )
 
 

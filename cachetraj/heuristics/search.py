@@ -6,13 +6,15 @@ See :mod:`.ils` for the method (the perturbations, the acceptance, the restarts)
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
 from cachetraj.instance import BUDGET_TOL
-from cachetraj.jit import integer, jit, new_state, now, uniform
+from cachetraj.jit import integer, jit, jit_nogil, new_state, now, uniform
 
 #: Iterations without a new best before each restart.
 RESTART_AFTER = 40
@@ -41,26 +43,52 @@ def search(
     rng: np.random.Generator,
     deadline: float,
     max_iterations: int | None,
+    workers: int = 1,
 ) -> tuple[np.ndarray, int, int]:
     """Iterated local search from tour ``t``: ``(best tour, iterations run, best iteration)``.
 
-    The search itself is compiled; ``rng`` only seeds it.
+    The search itself is compiled; ``rng`` only seeds it. With ``workers > 1``, as many
+    searches with their own seeds run in threads (the compiled code releases the GIL), each
+    with the whole deadline and ``max_iterations``; the best tour wins (the first of equals,
+    so the result depends on the seed alone), and the iterations are their sum.
     """
-    n = len(data.scores)
-    best = tour_ops.buffer(t, n)
-    m, iterations, found = _search(
-        data.problem(),
-        data.budget + BUDGET_TOL,
-        best,
-        len(t),
-        new_state(int(rng.integers(2**63 - 1))),
-        float(deadline),
-        -1 if max_iterations is None else int(max_iterations),
+    seeds = [int(seed) for seed in rng.integers(2**63 - 1, size=workers)]
+    runs = [(tour_ops.buffer(t, len(data.scores)), seed) for seed in seeds]
+    outcomes: list[tuple[int, int, int]] = [(0, 0, 0)] * workers
+
+    def run(k: int) -> None:
+        best, seed = runs[k]
+        outcomes[k] = _search(
+            data.problem(),
+            data.budget + BUDGET_TOL,
+            best,
+            len(t),
+            new_state(seed),
+            float(deadline),
+            -1 if max_iterations is None else int(max_iterations),
+        )
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(1, workers)]
+    for thread in threads:
+        thread.start()
+    run(0)
+    for thread in threads:
+        thread.join()
+    scores, times = data.scores, data.times
+    winner = max(
+        range(workers),
+        key=lambda k: (
+            round(tour_ops.score(scores, runs[k][0], outcomes[k][0]), 9),
+            -round(tour_ops.length(times, runs[k][0], outcomes[k][0]), 9),
+            -k,
+        ),
     )
-    return best[:m].copy(), int(iterations), int(found)
+    m, _, found = outcomes[winner]
+    iterations = sum(outcome[1] for outcome in outcomes)
+    return runs[winner][0][:m].copy(), int(iterations), int(found)
 
 
-@jit
+@jit_nogil
 def _search(problem, limit, t, m, state, deadline, max_iterations):
     # the best tour is left in t[:m]; returns (m, iterations, best iteration)
     times, _, scores, _ = problem
