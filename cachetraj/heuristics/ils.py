@@ -10,9 +10,9 @@ random locations, then repairs it by noisy ratio insertion that keeps the remove
 out; or, in a share ``LOOSEN`` of the iterations, fills it up to a randomly loosened budget
 and cuts it back) and descends to a local optimum of
 :func:`~cachetraj.heuristics.local_search.improve` (insertion, 2-opt, Or-opt, exchanges).
-A tour replaces the current one if its score is within ``ACCEPT`` of the best
-(record-to-record travel); after a run of iterations without a new best the search
-restarts, alternately from the best tour and from a noisy construction. Perturbations grow
+A tour replaces the current one if its score is within ``ACCEPT`` of the best since the
+last restart (record-to-record travel); after a run of iterations without a new best the
+search restarts, alternately from the best tour and from a noisy construction. Perturbations grow
 with the number of iterations since the last new best, up to the whole tour. The search is
 compiled (:mod:`cachetraj.jit`): an iteration at 80 locations costs tens of microseconds.
 Insertion, exchanges and Or-opt look at the hops next to a location's nearest neighbours

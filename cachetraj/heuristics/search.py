@@ -20,8 +20,8 @@ from cachetraj.jit import integer, jit, jit_nogil, new_state, now, uniform
 RESTART_AFTER = 40
 #: Iterations without a new best over which the largest perturbation grows to the tour.
 GROW_OVER = 30
-#: Record-to-record acceptance: a tour within this fraction of the best score may replace
-#: the current one.
+#: Record-to-record acceptance: a tour within this fraction of the best score since the
+#: last restart may replace the current one.
 ACCEPT = 0.97
 #: Relative noise on the insertion ratios when a perturbed tour is repaired.
 NOISE = 0.3
@@ -115,6 +115,10 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
     best_length = tour_ops.length(times, t, m)
     candidate = np.empty_like(t)
     found, stale, iteration = 0, 0, 0
+    # record-to-record against the best of this run (since the last restart), not the
+    # best overall: a fresh start's tours are rarely within ACCEPT of the best, and it
+    # could not climb from its first local optimum
+    run_score = best_score
     while max_iterations < 0 or iteration < max_iterations:
         if now() >= deadline or not open_mask(scores, t, m).any():
             break  # out of time, or every location with a score is on the tour
@@ -122,13 +126,15 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
         candidate[:] = current
         km = _perturb_and_repair(problem, limit, candidate, cm, stale, deadline, work, state)
         key_score = tour_ops.score(scores, candidate, km)
-        if key_score >= ACCEPT * best_score - tour_ops.EPS:
+        if key_score >= ACCEPT * run_score - tour_ops.EPS:
             current[:] = candidate
             cm = km
+            run_score = max(run_score, key_score)
         key_length = tour_ops.length(times, candidate, km)
         if _better(key_score, key_length, best_score, best_length):
             t[:] = candidate
             m, best_score, best_length = km, key_score, key_length
+            run_score = max(run_score, best_score)
             found, stale = iteration, 0
             if best_score >= ceiling - tour_ops.EPS:
                 break
@@ -138,9 +144,11 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
                 # alternately back to the best tour and afresh from a noisy construction
                 if (stale // RESTART_AFTER) % 2:
                     cm = _fresh_start(problem, limit, start, current, deadline, work, state)
+                    run_score = tour_ops.score(scores, current, cm)
                 else:
                     current[:] = t
                     cm = m
+                    run_score = best_score
     return m, iteration, found
 
 
