@@ -55,18 +55,22 @@ def search(
     seeds = [int(seed) for seed in rng.integers(2**63 - 1, size=workers)]
     runs = [(tour_ops.buffer(t, len(data.scores)), seed) for seed in seeds]
     outcomes: list[tuple[int, int, int]] = [(0, 0, 0)] * workers
+    errors: list[BaseException] = []
 
     def run(k: int) -> None:
         best, seed = runs[k]
-        outcomes[k] = _search(
-            data.problem(),
-            data.budget + BUDGET_TOL,
-            best,
-            len(t),
-            new_state(seed),
-            float(deadline),
-            -1 if max_iterations is None else int(max_iterations),
-        )
+        try:
+            outcomes[k] = _search(
+                data.problem(),
+                data.budget + BUDGET_TOL,
+                best,
+                len(t),
+                new_state(seed),
+                float(deadline),
+                -1 if max_iterations is None else int(max_iterations),
+            )
+        except BaseException as error:  # raised in the caller's thread, after the others end
+            errors.append(error)
 
     threads = [threading.Thread(target=run, args=(k,)) for k in range(1, workers)]
     for thread in threads:
@@ -74,6 +78,8 @@ def search(
     run(0)
     for thread in threads:
         thread.join()
+    if errors:
+        raise errors[0]
     scores, times = data.scores, data.times
     winner = max(
         range(workers),
