@@ -75,13 +75,15 @@ def diamond(radius: int) -> Instance:
 
 
 def test_deep_search_of_one_tour_finds_the_mirror_path():
-    instance = diamond(6)
+    # radius 8: since the single-tour search inserts chains of locations, its short runs in
+    # the fleet rounds find the mirror path themselves up to radius 7
+    instance = diamond(8)
     fleet = Fleet.identical(instance, 2)
     # the budget allows only diagonal steps up, one location per row: two disjoint paths
     # earn at most the two outermost locations of each row, which the two edges are (the
-    # fleet exact engine proves 432 in about 5 s, too slow to repeat here)
-    optimum = 2 * 6.0 * sum(6 - abs(y) for y in range(-6, 7))
-    assert optimum == 432.0
+    # fleet exact engine proves 432 at radius 6 in about 5 s, too slow to repeat here)
+    optimum = 2 * 6.0 * sum(8 - abs(y) for y in range(-8, 9))
+    assert optimum == 768.0
     for seed in range(3):
         found = fleet_heuristic(instance, fleet, max_rounds=200, seed=seed)
         check_fleet_result(instance, fleet, found)

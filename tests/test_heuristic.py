@@ -9,7 +9,8 @@ import pytest
 from conftest import tiny_instances
 from hypothesis import given, settings
 
-from cachetraj import InputError, Instance, check, check_result
+from cachetraj import InputError, Instance, check, check_result, paper_instance
+from cachetraj.caching import zipf_catalogue
 from cachetraj.heuristics import tour_ops
 from cachetraj.heuristics.local_search import improve, open_mask
 from cachetraj.heuristics.tour_ops import TourData
@@ -250,6 +251,23 @@ def test_workers_keep_the_first_search_and_are_reproducible(seed):
 def test_workers_must_be_a_positive_integer(workers):
     with pytest.raises(InputError, match="workers"):
         solve(_paper_like(10, 6, seed=0), "heuristic", max_iterations=1, workers=workers)
+
+
+def test_a_cluster_worth_visiting_only_as_a_whole_is_reached():
+    # a caching grid point (50 locations, the first file's rewards): the optimum trades four
+    # scattered locations for a chain of three whose locations each cost too much detour
+    # alone; without chain insertion the search stayed 0.54 % below it in 11 of 16 seeds
+    instance = paper_instance(50, budget_min=3.9249523728722124, seed=2)
+    catalogue = zipf_catalogue(
+        instance, files=20, exponent=0.8, locality=0.5, capacity_fraction=0.05, seed=2
+    )
+    rewarded = instance.with_scores(catalogue.location_rewards([catalogue.file_index("f1")]))
+    optimum = solve(rewarded, "exact", time_limit=60)
+    assert optimum.status == "optimal"
+    for seed in range(4):
+        found = solve(rewarded, "heuristic", seed=seed, max_iterations=3000)
+        check_result(rewarded, found)
+        assert found.score == pytest.approx(optimum.score, abs=1e-9)
 
 
 def test_improvements_never_lose_their_start():

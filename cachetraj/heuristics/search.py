@@ -29,6 +29,10 @@ NOISE = 0.3
 FRESH_NOISE = 0.6
 #: Share of perturbations that pass through a looser budget instead of removing locations.
 LOOSEN = 0.3
+#: Share of perturbations that insert a chain of nearby unvisited locations.
+CHAIN = 0.2
+#: Largest number of locations in such a chain.
+CHAIN_MAX = 4
 #: Largest relative budget increase of such a perturbation.
 LOOSEN_MAX = 0.4
 #: The second start tour comes down to the budget from this much over it ...
@@ -161,8 +165,11 @@ def _search(problem, limit, t, m, state, deadline, max_iterations):
 @jit
 def _perturb_and_repair(problem, limit, t, m, stale, deadline, work, state):
     times, near, scores, _ = problem
-    if uniform(state) < LOOSEN:
+    draw = uniform(state)
+    if draw < LOOSEN:
         return _loosen_and_repair(problem, limit, t, m, deadline, work, state)
+    if draw < LOOSEN + CHAIN:
+        return _chain_and_repair(problem, limit, t, m, deadline, work, state)
     interior = m - 2
     out = np.zeros(len(scores), np.bool_)
     if interior > 0:
@@ -187,6 +194,59 @@ def _perturb_and_repair(problem, limit, t, m, stale, deadline, work, state):
     open_ = open_mask(scores, t, m) & ~out
     slack = limit - tour_ops.length(times, t, m)
     m, _ = tour_ops.insert_greedily(times, near, scores, t, m, open_, slack, NOISE, state)
+    return improve(problem, limit, t, m, deadline, work, state)
+
+
+@jit
+def _chain_and_repair(problem, limit, t, m, deadline, work, state):
+    # a location off the tour and its nearest unvisited neighbours, inserted as one path at
+    # its cheapest hop, then the tour cut back by lowest score per saved time: a cluster
+    # each of whose locations alone costs too much detour enters as a whole
+    times, near, scores, _ = problem
+    n = len(scores)
+    open_ = open_mask(scores, t, m)
+    count = 0
+    for c in range(n):
+        if open_[c]:
+            count += 1
+    if count == 0:
+        return m
+    pick = integer(state, 0, count)
+    c = -1
+    for v in range(n):
+        if open_[v]:
+            if pick == 0:
+                c = v
+                break
+            pick -= 1
+    size = integer(state, 2, CHAIN_MAX + 1)
+    chain = np.empty(size, np.int64)
+    chain[0] = c
+    open_[c] = False
+    k = 1
+    while k < size:
+        last, nxt = chain[k - 1], -1
+        for r in range(near.shape[1]):
+            if open_[near[last, r]]:
+                nxt = near[last, r]
+                break
+        if nxt < 0:
+            break
+        chain[k] = nxt
+        open_[nxt] = False
+        k += 1
+    best, at, reverse = np.inf, -1, False
+    for h in range(m - 1):
+        a, b = t[h], t[h + 1]
+        forward = times[a, chain[0]] + times[chain[k - 1], b] - times[a, b]
+        backward = times[a, chain[k - 1]] + times[chain[0], b] - times[a, b]
+        if forward < best:
+            best, at, reverse = forward, h, False
+        if backward < best:
+            best, at, reverse = backward, h, True
+    for q in range(k):
+        m = tour_ops.insert_at(t, m, at + q, chain[k - 1 - q] if reverse else chain[q])
+    m = tour_ops.drop_until_fits(times, scores, t, m, limit)
     return improve(problem, limit, t, m, deadline, work, state)
 
 
