@@ -29,12 +29,12 @@ NOISE = 0.3
 FRESH_NOISE = 0.6
 #: Share of perturbations that pass through a looser budget instead of removing locations.
 LOOSEN = 0.3
+#: Largest relative budget increase of such a perturbation.
+LOOSEN_MAX = 0.4
 #: Share of perturbations that insert a chain of nearby unvisited locations.
 CHAIN = 0.2
 #: Largest number of locations in such a chain.
 CHAIN_MAX = 4
-#: Largest relative budget increase of such a perturbation.
-LOOSEN_MAX = 0.4
 #: The second start tour comes down to the budget from this much over it ...
 SHRINK_FROM = 0.5
 #: ... in this many steps.
