@@ -57,19 +57,18 @@ def search(
     so the result depends on the seed alone), and the iterations are their sum.
     """
     seeds = [int(seed) for seed in rng.integers(2**63 - 1, size=workers)]
-    runs = [(tour_ops.buffer(t, len(data.scores)), seed) for seed in seeds]
+    tours = [tour_ops.buffer(t, len(data.scores)) for _ in seeds]
     outcomes: list[tuple[int, int, int]] = [(0, 0, 0)] * workers
     errors: list[BaseException] = []
 
     def run(k: int) -> None:
-        best, seed = runs[k]
         try:
             outcomes[k] = _search(
                 data.problem(),
                 data.budget + BUDGET_TOL,
-                best,
+                tours[k],
                 len(t),
-                new_state(seed),
+                new_state(seeds[k]),
                 float(deadline),
                 -1 if max_iterations is None else int(max_iterations),
             )
@@ -84,18 +83,19 @@ def search(
         thread.join()
     if errors:
         raise errors[0]
-    scores, times = data.scores, data.times
-    winner = max(
-        range(workers),
-        key=lambda k: (
-            round(tour_ops.score(scores, runs[k][0], outcomes[k][0]), 9),
-            -round(tour_ops.length(times, runs[k][0], outcomes[k][0]), 9),
-            -k,
-        ),
-    )
+    # the search's own comparison: a higher score, or the same on a shorter tour; ties
+    # stay with the first worker
+    value = [
+        (tour_ops.score(data.scores, tour, m), tour_ops.length(data.times, tour, m))
+        for tour, (m, _, _) in zip(tours, outcomes, strict=True)
+    ]
+    winner = 0
+    for k in range(1, workers):
+        if _better(*value[k], *value[winner]):
+            winner = k
     m, _, found = outcomes[winner]
     iterations = sum(outcome[1] for outcome in outcomes)
-    return runs[winner][0][:m].copy(), int(iterations), int(found)
+    return tours[winner][:m].copy(), int(iterations), int(found)
 
 
 @jit_nogil
