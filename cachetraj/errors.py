@@ -59,6 +59,18 @@ def check_keys(
             )
 
 
+def check_positive_integer(value: Any, *, field: str) -> None:
+    """Refuse anything but a Python ``int`` of at least 1 (``True`` included).
+
+    Raises
+    ------
+    InputError
+        ``must be a positive integer, got <value>``, naming ``field``.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError(f"must be a positive integer, got {value!r}", field=field)
+
+
 def check_choice(
     value: Any,
     choices: Sequence[str],

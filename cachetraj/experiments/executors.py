@@ -21,7 +21,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from cachetraj import interrupt
-from cachetraj.errors import InputError
+from cachetraj.errors import InputError, check_positive_integer
 
 Row = dict[str, Any]
 Spec = dict[str, Any]
@@ -76,8 +76,7 @@ class LocalExecutor(Executor):
 
     def __init__(self, workers: int | None = None):
         workers = (os.cpu_count() or 1) if workers is None else workers
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise InputError(f"must be a positive integer, got {workers!r}", field="workers")
+        check_positive_integer(workers, field="workers")
         self.workers = workers
         self._pool = (
             ProcessPoolExecutor(max_workers=workers, initializer=_worker_started)

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from cachetraj.check import check
-from cachetraj.errors import InputError, TourError
+from cachetraj.errors import InputError, TourError, check_positive_integer
 from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.heuristics.large import large_heuristic
 from cachetraj.heuristics.search import search
@@ -101,8 +101,7 @@ def heuristic(
         budget. ``stats`` holds the iterations run (summed over the workers), the one that
         found the best tour, ``workers`` and ``load_s``.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"must be a positive integer, got {workers!r}", field="workers")
+    check_positive_integer(workers, field="workers")
     if large is None:
         large = instance.n > DENSE_LIMIT and instance.coords is not None
     load_s = 0.0 if large else warm_up()
@@ -177,8 +176,7 @@ def work_limit(iterations: int | None) -> Iterator[None]:
     if iterations is None:
         yield
         return
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
-        raise InputError(f"must be a positive integer, got {iterations!r}", field="max_iterations")
+    check_positive_integer(iterations, field="max_iterations")
     token = _WORK_LIMIT.set(iterations)
     try:
         yield
