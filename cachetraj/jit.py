@@ -43,6 +43,9 @@ jit = numba.njit(cache=True)
 #: The same, releasing the GIL while it runs: for the entry points that run in threads side
 #: by side (only an entry point's flag counts; what it calls runs inside it).
 jit_nogil = numba.njit(cache=True, nogil=True)
+#: As ``jit``, and inlined into its callers by numba: for the small helpers of inner loops,
+#: where a call costs more than the helper's work.
+jit_inline = numba.njit(cache=True, inline="always")
 
 
 @jit

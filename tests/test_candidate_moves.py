@@ -146,3 +146,47 @@ def test_tours_beyond_the_lists_are_checked_and_reproducible(n, budget):
     check_result(instance, first)
     assert first.tour == again.tour
     assert first.score > 0
+
+
+def _or_opt_moves(times, near, t):
+    # brute force: the length change of every segment move the neighbour lists allow
+    # (a segment of 1 to 3 into a hop with an end among its ends' neighbours), both ways
+    m = len(t)
+    for size in range(1, 4):
+        for p in range(1, m - size):
+            f, last = t[p], t[p + size - 1]
+            allowed = set(near[f]) | set(near[last])
+            rest = np.concatenate([t[:p], t[p + size :]])
+            for h in range(len(rest) - 1):
+                if rest[h] not in allowed and rest[h + 1] not in allowed:
+                    continue
+                if h == p - 1:
+                    continue  # back where it was
+                for piece in (t[p : p + size], t[p : p + size][::-1]):
+                    moved = np.concatenate([rest[: h + 1], piece, rest[h + 1 :]])
+                    yield tour_ops.length(times, moved, m) - tour_ops.length(times, t, m)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_shortening_with_short_lists_leaves_no_or_opt_move(seed):
+    # every tour shorten returns, also after changes in a few places (where only those
+    # are looked at again), has no improving segment move along the neighbour lists
+    instance = _scattered(60, seed, end=seed % 2)
+    data = TourData.of(instance.times, instance.scores, np.inf)
+    rng = np.random.default_rng(seed)
+    work = tour_ops.workspace(instance.n)
+    t = _random_tour(instance, rng, 0.7)
+    for _ in range(6):
+        buf = tour_ops.buffer(t, instance.n)
+        tour_ops.shorten(data.times, data.near, buf, len(t), data.symmetric, work, np.inf)
+        short = buf[: len(t)].copy()
+        assert min(_or_opt_moves(data.times, data.near, short)) > -1e-9
+        # a stretch out of the tour and the locations off it in at random hops: new hops
+        # that far segments may now move into
+        inner = short[1:-1].tolist()
+        first = int(rng.integers(0, len(inner) - 4))
+        off = [v for v in range(instance.n) if v not in short]
+        del inner[first : first + 4]
+        for v in off:
+            inner.insert(int(rng.integers(0, len(inner) + 1)), v)
+        t = np.array([short[0], *inner, short[-1]])

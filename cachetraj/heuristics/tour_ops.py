@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cachetraj.jit import jit, now, uniform
+from cachetraj.jit import jit, jit_inline, now, uniform
 
 #: Smallest length change that counts as an improvement (guards against float cycling).
 EPS = 1e-9
@@ -394,7 +394,7 @@ def cheapest_hop(times, t, m, c):
     return best, hop
 
 
-@jit
+@jit_inline
 def near_hops(near, t, m, pos, c, out, count=0):
     """The hops next to the tour locations among ``near[c]``, into ``out[count:]``; the
     new count.
@@ -581,20 +581,25 @@ def best_swap(times, near, scores, t, m, open_, budget):
     Returns ``(found, position, node, hop, gain, change)``: the location at ``position``
     leaves and ``node`` enters hop ``hop`` of the tour without it (numbered as in that
     tour).
+
+    A location entering at one of its hops costs at least the cheapest, so it fits only
+    where the leaving location saves that much less the slack: the leaving locations are
+    scanned by saved time, largest first, until none can fit, and those next to the
+    entering one's neighbours are tried in its place. With lists of every location this is
+    every exchange.
     """
     hops = m - 1
     if hops < 2:
         return False, 0, 0, 0, 0.0, 0.0
-    total = length(times, t, m)
+    slack = budget - length(times, t, m)
+    closed = t[0] == t[m - 1]
     saved = np.empty(m)
-    leaving = np.empty(m - 2, np.float64)
     for p in range(1, m - 1):
         saved[p] = detour(times, t[p - 1], t[p], t[p + 1])
-        leaving[p - 1] = scores[t[p]]
-    # leaving locations by score, lowest first: the gain falls along the order
-    order = np.argsort(leaving, kind="mergesort") + 1
+    order = np.argsort(-saved[1 : m - 1], kind="mergesort") + 1
     pos = _positions(t, m, len(scores))
     scratch = np.empty(2 * near.shape[1], np.int64)
+    tried = np.empty(m + 2 * near.shape[1], np.int64)
     top_cost = np.empty(3)
     top_hop = np.empty(3, np.int64)
     found, best_gain, best_change = False, -np.inf, np.inf
@@ -605,10 +610,34 @@ def best_swap(times, near, scores, t, m, open_, budget):
         _three_cheapest(times, near, t, m, pos, c, scratch, top_cost, top_hop)
         if top_hop[0] < 0:
             continue  # far from a long tour (see cheapest_near_hop)
-        for p in order:
+        # the leaving locations to try: those that save enough, then those beside c's
+        # neighbours (where c may take their place)
+        count = 0
+        for r in range(m - 2):
+            if saved[order[r]] < top_cost[0] - slack - EPS:
+                break  # it and every later one save too little
+            tried[count] = order[r]
+            count += 1
+        for r in range(near.shape[1]):
+            q = pos[near[c, r]]
+            if q < 0:
+                continue
+            if q >= 2:
+                tried[count] = q - 1
+                count += 1
+            if q + 1 <= m - 2:
+                tried[count] = q + 1
+                count += 1
+            if closed and q == 0:
+                tried[count] = m - 2
+                count += 1
+        for r in range(count):
+            p = tried[r]
             gain = scores[c] - scores[t[p]]
             if gain < best_gain - EPS or gain < -EPS:
-                break
+                continue
+            # c goes where the leaving one was, or into the cheapest of its three hops
+            # that does not touch it (numbered as in the tour without it)
             added, into = np.inf, -1
             for k in range(3):
                 if top_hop[k] >= 0 and top_hop[k] != p - 1 and top_hop[k] != p:
@@ -620,9 +649,7 @@ def best_swap(times, near, scores, t, m, open_, budget):
             if bridge < added:
                 added, into = bridge, p - 1
             change = added - saved[p]
-            if total + change > budget:
-                continue
-            if not (gain > EPS or change < -EPS):
+            if change > slack or not (gain > EPS or change < -EPS):
                 continue
             if gain > best_gain + EPS or change < best_change:
                 found, best_gain, best_change = True, gain, change
