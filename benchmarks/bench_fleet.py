@@ -11,7 +11,8 @@ it finishes, so an interrupted run keeps what it did and a re-run skips what is 
     python benchmarks/bench_fleet.py codesign                           # fleet_codesign.csv
 
 ``exact``: :func:`cachetraj.fleet.exact.solve_fleet_exact` with a cap per instance (the
-fleet heuristic's start included in it; the compiled code is loaded before the clock starts).
+fleet heuristic's start included in it; the compiled code is loaded before the clock starts);
+``--columns 0`` runs it without the column-generation bound (branch-and-cut only).
 ``optima``: the proven values of ``fleet_exact*.csv`` as ``top_optima.csv`` (instance, value,
 proof time), the project's own reference values. ``heuristic``: the fleet heuristic and, with
 ``--pyvrp``, PyVRP (several vehicles, optional clients with prizes, max duration; the setup of
@@ -78,7 +79,9 @@ def run_exact(args) -> None:
             continue
         instance, fleet = read_top(path)
         began = time.perf_counter()
-        result = solve_fleet_exact(instance, fleet, time_limit=args.cap, seed=args.seed)
+        result = solve_fleet_exact(
+            instance, fleet, time_limit=args.cap, seed=args.seed, columns=args.columns
+        )
         elapsed = time.perf_counter() - began
         check_fleet_result(instance, fleet, result)
         row = {
@@ -95,6 +98,9 @@ def run_exact(args) -> None:
             "nodes": result.stats.get("nodes", 0),
             "trivial": result.stats.get("trivial", False),
             "cap_s": args.cap,
+            "columns": args.columns,
+            "columns_bound": result.stats.get("columns_bound", math.nan),
+            "columns_s": result.stats.get("columns_s", math.nan),
         }
         _append(out, row)
         bound = "-" if result.bound is None else f"{result.bound:.2f}"  # none if infeasible
@@ -350,6 +356,12 @@ def main() -> None:
     exact.add_argument("--seed", type=int, default=0)
     exact.add_argument("--out", default="fleet_exact.csv")
     exact.add_argument("--only", nargs="*", help="these instances only")
+    exact.add_argument(
+        "--columns",
+        type=float,
+        default=0.3,
+        help="share of the cap for the column-generation bound first (0: branch-and-cut only)",
+    )
     exact.set_defaults(run=run_exact)
     sub.add_parser("optima").set_defaults(run=run_optima)
     heuristic = sub.add_parser("heuristic")

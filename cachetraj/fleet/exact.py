@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import pyomo.environ as pyo
 
+from cachetraj.errors import InputError
+from cachetraj.fleet.colgen import column_bound
 from cachetraj.fleet.fleet import Fleet
 from cachetraj.fleet.model import build_fleet_model, tours_from_model
 from cachetraj.fleet.result import FleetResult
@@ -29,6 +31,8 @@ from cachetraj.solvers.conflicts import ConflictCliques
 from cachetraj.solvers.outcome import proven
 
 METHOD = "fleet-exact/scip"
+#: Seconds that ``columns`` takes its share of when the solve has no time limit.
+UNLIMITED_COLUMNS_S = 200.0
 
 
 def solve_fleet_exact(
@@ -47,6 +51,7 @@ def solve_fleet_exact(
     flow_depth: int | None = 0,
     restart: bool = True,
     scip_heuristics: bool = False,
+    columns: float = 0.3,
     verbose: bool = False,
 ) -> FleetResult:
     """Optimal fleet tours by branch-and-cut (or the best found and SCIP's bound in time).
@@ -77,6 +82,13 @@ def solve_fleet_exact(
         Keep SCIP's primal heuristics on although the fleet heuristic's tours seed it (off
         by default: with the start at the optimum they only cost time; on p1.3.n / p1.3.o
         the bound at 60 s fell from 213.8 / 226.7 to 206.8 / proven 205 in 42 s).
+    columns
+        Share of the time limit for the column-generation bound of :mod:`.colgen` first
+        (of :data:`UNLIMITED_COLUMNS_S` without a limit; 0: none): if that bound meets the
+        best fleet plan found (its floor, for integer scores), the plan is optimal without
+        branch-and-cut; else branch-and-cut takes the rest of the time and the smaller of
+        the two bounds is reported. On Chao's p5.2.j and p5.4.r it proves in about 20 s
+        what branch-and-cut alone left at 12.9 % and 21 % gaps after 120 s.
     fractional, tolerance, flow_depth, restart, verbose
         As for :func:`cachetraj.solvers.branch_and_cut.solve_model`.
 
@@ -86,6 +98,8 @@ def solve_fleet_exact(
         ``optimal`` (bound = score), ``time_limit`` (best tours, SCIP's bound) or
         ``infeasible``; ``stats`` holds nodes, cuts, root bound and times.
     """
+    if not (isinstance(columns, int | float) and 0 <= columns <= 1):
+        raise InputError(f"columns must be a share from 0 to 1, not {columns!r}", field="columns")
     began = time.perf_counter()
 
     def elapsed() -> float:
@@ -107,6 +121,24 @@ def solve_fleet_exact(
     if stats["trivial"]:  # every location some UAV can reach is visited: nothing to prove
         result = dataclasses.replace(found, method=METHOD, status="optimal", bound=found.score)
         return dataclasses.replace(result, runtime_s=elapsed(), stats=stats)
+    column = None
+    if columns > 0:
+        left = UNLIMITED_COLUMNS_S if time_limit is None else max(0.0, time_limit - elapsed())
+        column = column_bound(
+            instance,
+            fleet,
+            deadline=time.perf_counter() + columns * left,
+            start_tours=start_tours,
+            seed=seed,
+        )
+        stats.update({f"columns_{key}": value for key, value in column.stats.items()})
+        stats["columns_bound"], stats["columns_s"] = column.bound, elapsed()
+        if column.tours is not None and (start_tours is None or column.score > found.score):
+            found = FleetResult.from_indices(instance, fleet, column.tours, method=METHOD)
+            start_tours = column.tours
+        if start_tours is not None and _meets(instance, column.bound, found.score):
+            result = dataclasses.replace(found, method=METHOD, status="optimal", bound=found.score)
+            return dataclasses.replace(result, runtime_s=elapsed(), stats=stats)
     model = build_fleet_model(instance, fleet, symmetry=symmetry, incompatible=incompatible)
     stats["model_s"] = elapsed()
     remaining = None if time_limit is None else max(0.0, time_limit - elapsed())
@@ -147,13 +179,25 @@ def solve_fleet_exact(
         result = dataclasses.replace(result, status="feasible")
     if result.status == "optimal":
         bound = result.score
-    elif bound is None:
-        bound = ceiling
     else:
+        bound = ceiling if bound is None else bound
+        if column is not None:
+            bound = min(bound, column.bound)
         bound = max(result.score, bound)
-        if proven(bound, result.score) and status == "optimal":
+        if result.status == "time_limit" and _meets(instance, bound, result.score):
+            result = dataclasses.replace(result, status="optimal")
             bound = result.score
     return dataclasses.replace(result, bound=bound, runtime_s=elapsed(), stats=stats)
+
+
+def _meets(instance: Instance, bound: float, score: float) -> bool:
+    """Whether ``bound`` proves ``score`` optimal: within the proof tolerance, or below the
+    next integer score when every score is an integer."""
+    if proven(bound, score):
+        return True
+    scores = instance.scores
+    integral = bool(np.all(scores == np.round(scores)))
+    return integral and np.floor(bound + 1e-6) <= score + 1e-9
 
 
 def solve_fleet_model(
