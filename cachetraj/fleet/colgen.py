@@ -63,7 +63,7 @@ def column_bound(
     start_tours: Sequence[Sequence[int]] | None = None,
     seed: int = 0,
     pricing_time: float = 0.05,
-    exact_time: float = 2.0,
+    exact_time: float | None = 2.0,
 ) -> ColumnBound:
     """Column generation on the set-packing master until no tour prices in or ``deadline``.
 
@@ -81,7 +81,7 @@ def column_bound(
     pricing_time
         Seconds of each heuristic pricing search.
     exact_time
-        Seconds of the first exact pricing solves (doubled each time they find no tour
+        Seconds of an exact pricing round (without a limit once a round finds no tour
         without proving that there is none).
     """
     from cachetraj.heuristics.ils import heuristic
@@ -111,6 +111,7 @@ def column_bound(
             add(_group_of(groups, k), tour)
     pricing = [fleet.instance_of(instance, g[0]) for g in groups]
     bound, converged, iterations, exact_calls = np.inf, False, 0, 0
+    first_exact = exact_time
     lp = -np.inf
     while clock() < deadline:
         iterations += 1
@@ -134,8 +135,8 @@ def column_bound(
         if added:
             continue
         # the search finds no tour: the exact engine finds one (mostly long before it can
-        # prove there is none, hence the short limit, doubled while it finds nothing) or
-        # bounds every group
+        # prove there is none, hence the short limit; lifted when it finds nothing, as the
+        # proof is then what is left) or bounds every group
         exact_calls += len(pricing)
         value, found, solved = lagrangian_bound(
             instance, fleet, pi, deadline=deadline, seed=seed, time_limit=exact_time
@@ -148,7 +149,9 @@ def column_bound(
             if solved:
                 converged = proven(value, fixed + lp)
                 break
-            exact_time *= 2
+            exact_time = None
+        else:
+            exact_time = first_exact
     left = deadline - clock()
     plan, score = _best_plan(master, columns, groups, fleet, fixed, max(0.1, min(5.0, left)))
     stats = {
