@@ -158,7 +158,6 @@ def column_bound(
         "iterations": iterations,
         "columns": len(columns),
         "exact_pricing": exact_calls,
-        "lp": fixed + lp,
     }
     return ColumnBound(
         bound=float(bound),

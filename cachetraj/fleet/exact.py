@@ -132,9 +132,12 @@ def solve_fleet_exact(
             seed=seed,
         )
         stats.update({f"columns_{key}": value for key, value in column.stats.items()})
-        stats["columns_bound"], stats["columns_s"] = column.bound, elapsed()
+        stats["columns_bound"], stats["columns_lp"] = column.bound, column.lp
+        stats["columns_s"] = elapsed()
         if column.tours is not None and (start_tours is None or column.score > found.score):
-            found = FleetResult.from_indices(instance, fleet, column.tours, method=METHOD)
+            found = FleetResult.from_indices(
+                instance, fleet, column.tours, method=METHOD, status="feasible"
+            )
             start_tours = column.tours
         if start_tours is not None and _meets(instance, column.bound, found.score):
             result = dataclasses.replace(found, method=METHOD, status="optimal", bound=found.score)
