@@ -86,6 +86,7 @@ def column_bound(
     """
     from cachetraj.heuristics.ils import heuristic
 
+    began = clock()
     optional = np.asarray(fleet.optional(instance), dtype=np.int64)
     row_of = np.full(instance.n, -1, dtype=np.int64)
     row_of[optional] = np.arange(len(optional))
@@ -152,8 +153,12 @@ def column_bound(
             exact_time = None
         else:
             exact_time = first_exact
-    left = deadline - clock()
-    plan, score = _best_plan(master, columns, groups, fleet, fixed, max(0.1, min(5.0, left)))
+    # the integer master gets up to a second past the deadline (at most half the time the
+    # columns had): in 0.1 s HiGHS found no plan over p4.2.r's 1 100 columns
+    floor = min(1.0, 0.5 * (deadline - began))
+    plan, score = _best_plan(
+        master, columns, groups, fleet, fixed, min(5.0, max(floor, deadline - clock()))
+    )
     stats = {
         "iterations": iterations,
         "columns": len(columns),
