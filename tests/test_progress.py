@@ -53,3 +53,25 @@ def test_exact_progress_goes_to_stderr_and_json_stays_valid(engine, capsys, monk
     json.loads(out)  # stdout is the JSON object only
     assert f"cachetraj: exact/{engine}: " in err
     assert "incumbent" in err and "bound" in err and "gap" in err
+
+
+def test_fleet_columns_show_progress_and_their_pricing_none(monkeypatch):
+    # the column-generation phase reports the fleet's incumbent and bound; the single-UAV
+    # exact solves that price it in are not the user's solve and stay quiet
+    from test_fleet_data import tiny
+
+    from cachetraj.fleet import Fleet
+    from cachetraj.fleet.exact import solve_fleet_exact
+
+    original = Progress.__init__
+    names: list[str] = []
+
+    def eager(self, what, *, interval=0.0):
+        names.append(what)
+        original(self, what, interval=0.0)
+
+    monkeypatch.setattr(Progress, "__init__", eager)
+    instance = tiny(4, 9, 2.0)
+    solve_fleet_exact(instance, Fleet.identical(instance, 2), columns=1.0, time_limit=30)
+    assert "fleet-exact/scip columns" in names
+    assert "exact/scip" not in names

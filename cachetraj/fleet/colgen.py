@@ -32,6 +32,7 @@ import numpy as np
 from cachetraj.fleet.fleet import Fleet
 from cachetraj.instance import Instance
 from cachetraj.interrupt import clock
+from cachetraj.progress import Progress
 from cachetraj.solvers.outcome import proven
 
 #: Smallest reduced cost of a tour worth adding (in score units).
@@ -64,6 +65,7 @@ def column_bound(
     seed: int = 0,
     pricing_time: float = 0.05,
     exact_time: float | None = 2.0,
+    progress: str | None = None,
 ) -> ColumnBound:
     """Column generation on the set-packing master until no tour prices in or ``deadline``.
 
@@ -83,6 +85,9 @@ def column_bound(
     exact_time
         Seconds of an exact pricing round (without a limit once a round finds no tour
         without proving that there is none).
+    progress
+        Name on progress lines (the start tours' score and the bound,
+        :mod:`cachetraj.progress`); ``None``: none.
     """
     from cachetraj.heuristics.ils import heuristic
 
@@ -107,15 +112,21 @@ def column_bound(
         columns.append((g, [int(i) for i in tour]))
         return True
 
+    incumbent = None
     if start_tours is not None:
         for k, tour in enumerate(start_tours):
             add(_group_of(groups, k), tour)
+        visited = sorted({i for tour in start_tours for i in tour if row_of[i] >= 0})
+        incumbent = fixed + float(instance.scores[visited].sum())
+    lines = None if progress is None else Progress(progress)
     pricing = [fleet.instance_of(instance, g[0]) for g in groups]
     bound, converged, iterations, exact_calls = np.inf, False, 0, 0
     first_exact = exact_time
     lp = -np.inf
     while clock() < deadline:
         iterations += 1
+        if lines is not None:
+            lines.update(incumbent, None if np.isinf(bound) else bound)
         lp, pi, mu = master.solve()
         adjusted = np.zeros(instance.n)
         adjusted[optional] = instance.scores[optional] - pi
@@ -210,7 +221,9 @@ def lagrangian_bound(
         if left <= 0:
             return np.inf, tours, False
         limit = left if time_limit is None else min(left, time_limit)
-        found = solve_exact(single.with_scores(adjusted), time_limit=limit, seed=seed)
+        found = solve_exact(
+            single.with_scores(adjusted), time_limit=limit, seed=seed, progress=None
+        )
         if found.status == "infeasible":
             continue
         solved = solved and found.status == "optimal"

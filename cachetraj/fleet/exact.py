@@ -130,6 +130,7 @@ def solve_fleet_exact(
             deadline=time.perf_counter() + columns * left,
             start_tours=start_tours,
             seed=seed,
+            progress=f"{METHOD} columns",
         )
         stats.update({f"columns_{key}": value for key, value in column.stats.items()})
         stats["columns_bound"], stats["columns_lp"] = column.bound, column.lp

@@ -462,7 +462,7 @@ def solve_model(
     start_values: Iterable[tuple[Any, float]] = (),
     cuts: Iterable[tuple[set[int], int]] = (),
     verbose: bool = False,
-    progress: str = METHOD,
+    progress: str | None = METHOD,
 ) -> EngineOutcome:
     """Solve a UTD-structured Pyomo model by branch-and-cut and load the solution into it.
 
@@ -511,7 +511,7 @@ def solve_model(
         Show SCIP's log.
     progress
         Name on the progress lines (incumbent, bound, gap, elapsed every few seconds on
-        the ``cachetraj.progress`` logger; :mod:`cachetraj.progress`).
+        the ``cachetraj.progress`` logger; :mod:`cachetraj.progress`); ``None``: none.
 
     Returns
     -------
@@ -840,6 +840,7 @@ def solve_scip(
     root_fixing: bool = True,
     conflicts: bool = True,
     verbose: bool = False,
+    progress: str | None = METHOD,
 ) -> Result:
     """Optimal UTD tour by SCIP branch-and-cut (the ``scip`` engine of ``exact``).
 
@@ -857,8 +858,9 @@ def solve_scip(
         First try a short tour through every reachable location with a positive score: if
         it fits the budget it is optimal and no search is needed.
     fractional, strengthen, tolerance, flow_depth, separation_depth, restart, visits_first, \
-verbose
-        Passed to :func:`solve_model` (see there).
+verbose, progress
+        Passed to :func:`solve_model` (see there; ``progress=None``: no progress lines, for
+        a solve inside another one).
     start_time
         Seconds of the ``heuristic`` search for the start tour (``None``: the rule of
         :func:`~cachetraj.heuristics.construct.heuristic_start`, at most 3 s); capped at half
@@ -966,6 +968,7 @@ verbose
             cuts=cuts,
             conflicts=conflict,
             verbose=verbose,
+            progress=progress,
         )
     stats.update(outcome.stats)
     if outcome.status == "infeasible":
