@@ -7,7 +7,9 @@ generically and each UAV's block gets its own
 :class:`~cachetraj.solvers.branch_and_cut.SubtourHandler` (the single-UAV handler, unchanged,
 on that block's ``x`` and ``y``), so subtours are separated per UAV at integer and fractional
 points, with the single-UAV engine's parameters; the fleet heuristic's tours seed SCIP as its
-first incumbent (ordered to obey the symmetry rule).
+first incumbent (ordered to obey the symmetry rule). Before it, a share of the time goes to
+the column-generation bound of :mod:`.colgen`, which may prove the best plan optimal by
+itself.
 """
 
 from __future__ import annotations
@@ -95,8 +97,9 @@ def solve_fleet_exact(
     Returns
     -------
     FleetResult
-        ``optimal`` (bound = score), ``time_limit`` (best tours, SCIP's bound) or
-        ``infeasible``; ``stats`` holds nodes, cuts, root bound and times.
+        ``optimal`` (bound = score), ``time_limit`` (best tours; the smaller of SCIP's and
+        the column bound) or ``infeasible``; ``stats`` holds nodes, cuts, root bound, the
+        column phase's figures (``columns_*``) and times.
     """
     if not (isinstance(columns, int | float) and 0 <= columns <= 1):
         raise InputError(f"columns must be a share from 0 to 1, not {columns!r}", field="columns")
