@@ -263,6 +263,12 @@ class Instance:
         return float(self.scores[self.start] + self.scores[self.end])
 
     @property
+    def integer_scores(self) -> bool:
+        """Whether every score is an integer (then so is every tour's score, and a bound
+        may be rounded down)."""
+        return bool(np.all(self.scores == np.round(self.scores)))
+
+    @property
     def customers(self) -> np.ndarray:
         """Indices of the optional locations (all but start and end)."""
         mask = np.ones(self.n, dtype=bool)

@@ -202,9 +202,7 @@ def _meets(instance: Instance, bound: float, score: float) -> bool:
     next integer score when every score is an integer."""
     if proven(bound, score):
         return True
-    scores = instance.scores
-    integral = bool(np.all(scores == np.round(scores)))
-    return integral and np.floor(bound + 1e-6) <= score + 1e-9
+    return instance.integer_scores and np.floor(bound + 1e-6) <= score + 1e-9
 
 
 def solve_fleet_model(

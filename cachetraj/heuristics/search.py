@@ -203,22 +203,11 @@ def _chain_and_repair(problem, limit, t, m, deadline, work, state):
     # its cheapest hop, then the tour cut back by lowest score per saved time: a cluster
     # each of whose locations alone costs too much detour enters as a whole
     times, near, scores, _ = problem
-    n = len(scores)
     open_ = open_mask(scores, t, m)
-    count = 0
-    for c in range(n):
-        if open_[c]:
-            count += 1
-    if count == 0:
+    candidates = np.flatnonzero(open_)
+    if len(candidates) == 0:
         return m
-    pick = integer(state, 0, count)
-    c = -1
-    for v in range(n):
-        if open_[v]:
-            if pick == 0:
-                c = v
-                break
-            pick -= 1
+    c = candidates[integer(state, 0, len(candidates))]
     size = integer(state, 2, CHAIN_MAX + 1)
     chain = np.empty(size, np.int64)
     chain[0] = c

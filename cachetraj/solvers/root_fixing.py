@@ -375,10 +375,9 @@ def _survivors(instance, lp: _RootLP, bound, arc_costs, visit_costs, start_tour,
     """Arcs and visits a tour better than ``start_tour`` may use, by the reduced costs of the
     round that gave ``bound`` (the LP's, or a Lagrangian bound: the same test holds)."""
     value = instance.tour_score(start_tour)
-    integral = bool(np.all(instance.scores == np.round(instance.scores)))
     # a better tour is worth value + 1 at least with integer scores, more than value else;
     # the margin covers HiGHS's dual tolerances summed over the columns
-    target = value + (1.0 if integral else 0.0)
+    target = value + (1.0 if instance.integer_scores else 0.0)
     margin = 1e-6 * max(1.0, abs(bound)) + _DUAL_TOL * (len(arc_costs) + instance.n)
     hopeless_arc = bound - np.maximum(arc_costs, 0.0) < target - margin
     hopeless_visit = bound - np.maximum(visit_costs, 0.0) < target - margin
