@@ -84,14 +84,12 @@ def test_deep_search_of_one_tour_finds_the_mirror_path():
     # fleet exact engine proves 432 at radius 6 in about 5 s, too slow to repeat here)
     optimum = 2 * 6.0 * sum(8 - abs(y) for y in range(-8, 9))
     assert optimum == 768.0
-    # 300 rounds: at 200 one seed in ten missed it (seed 5 before the tour pool, seed 1
-    # with it), at 300 none
     for seed in range(3):
-        found = fleet_heuristic(instance, fleet, max_rounds=300, seed=seed)
+        found = fleet_heuristic(instance, fleet, max_rounds=200, seed=seed)
         check_fleet_result(instance, fleet, found)
         assert found.score == pytest.approx(optimum)
         assert found.stats.get("best_by_deep", 0) >= 1  # the deep search found it
-    again = fleet_heuristic(instance, fleet, max_rounds=300, seed=2)
+    again = fleet_heuristic(instance, fleet, max_rounds=200, seed=2)
     assert again.tours == found.tours  # reproducible per seed
 
 
@@ -112,16 +110,3 @@ def test_near_proven_optima(name, value):
     found = fleet_heuristic(instance, fleet, time_limit=2.0, seed=0)
     check_fleet_result(instance, fleet, found)
     assert found.score >= 0.97 * value
-
-
-@pytest.mark.skipif(not TOP_DIR.is_dir(), reason="Chao's TOP instances are not beside the repo")
-@pytest.mark.parametrize("seed", [1, 2])
-def test_tour_pool_reaches_another_basin(seed):
-    # p5.4.r: the optimum 960 (proven, top_optima.csv) is four budget-tight tours that no
-    # move between the tours of the 910 plan reaches; without the pool (fresh tours and
-    # their recombination) these seeds stayed at 910 after 600 rounds (6 of 8 seeds at 960,
-    # with it 8 of 8)
-    instance, fleet = read_top(TOP_DIR / "p5.4.r.txt")
-    found = fleet_heuristic(instance, fleet, max_rounds=600, seed=seed)
-    check_fleet_result(instance, fleet, found)
-    assert found.score == pytest.approx(960.0)

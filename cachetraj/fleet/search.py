@@ -21,14 +21,8 @@ time is up, each round applies one of:
 * ``perturb``: two tours lose a random share of their locations and are rebuilt in random
   order (may be worse; accepted if within :data:`ACCEPT` of the best, record-to-record).
 
-Every tour a search returns goes to a pool (:mod:`cachetraj.fleet.recombine`). After
-:data:`RESTART_AFTER` rounds without a new best the best disjoint choice of the pool's tours,
-one per UAV, replaces the best solution if it beats it (tours of different local optima put
-together); every :data:`FRESH_EVERY` such restarts tours built afresh in a random order
-join the pool first, so that it also holds tours of other basins (Chao's p5.4.r: four
-budget-tight tours that no move between the tours of a 910 plan reaches). Otherwise the
-search returns to the best solution, and one of its tours, in turn, gets a *deep* search
-(the others fixed) of
+After :data:`RESTART_AFTER` rounds without a new best the search returns to the best
+solution, and one of its tours, in turn, gets a *deep* search (the others fixed) of
 ``ITERATIONS * 2**n`` iterations in the ``n``-th turn of the tours since the last new best
 (``n`` up to :data:`DEEP_MAX`), while deep searches have taken at most :data:`DEEP_SHARE` of
 all the iterations: the single-UAV search's own diversification (perturbations that grow with its
@@ -47,7 +41,6 @@ import numpy as np
 
 from cachetraj import interrupt
 from cachetraj.fleet.fleet import Fleet
-from cachetraj.fleet.recombine import TourPool
 from cachetraj.fleet.result import FleetResult
 from cachetraj.heuristics.ils import warm_up, work_budget
 from cachetraj.heuristics.search import search
@@ -71,8 +64,6 @@ MOVES = {"relocate": 0.3, "exchange": 0.2, "perturb": 0.25}
 DEEP_MAX = 5
 #: ... while such deep searches have run at most this share of all tour-search iterations.
 DEEP_SHARE = 0.1
-#: Every this many restarts without a new best, tours built afresh join the pool.
-FRESH_EVERY = 4
 
 
 class _Fleet:
@@ -100,11 +91,7 @@ class _Fleet:
 
     def value(self, tours) -> float:
         """The tours' summed score (each UAV's own scores; the tours are disjoint)."""
-        return float(sum(self.score(k, tour) for k, tour in enumerate(tours)))
-
-    def score(self, k: int, tour) -> float:
-        """UAV ``k``'s score of one tour."""
-        return float(self.scores[k][np.unique(tour)].sum())
+        return float(sum(self.scores[k][np.unique(tour)].sum() for k, tour in enumerate(tours)))
 
     def length(self, tour) -> float:
         t = np.asarray(tour)
@@ -232,9 +219,6 @@ def fleet_heuristic(
         tours[k] = f.research(k, tours, deadline)
     best, best_value = [t.copy() for t in tours], f.value(tours)
     current = [t.copy() for t in tours]
-    pool = _pool(fleet, f, scores is not None)
-    for k in range(K):
-        pool.add(k, tours[k], f.score(k, tours[k]))
     rounds, stale = 0, 0
     deep, deeps = 0, 0  # iterations of deep searches; deep searches since the last best
     found: dict[str, int] = {}
@@ -252,7 +236,6 @@ def fleet_heuristic(
         if move == "research":
             k = int(f.rng.integers(K))
             trial[k] = f.research(k, trial, deadline)
-            pool.add(k, trial[k], f.score(k, trial[k]))
         else:
             a, b = (int(v) for v in f.rng.choice(K, size=2, replace=False))
             if move == "relocate":
@@ -264,7 +247,6 @@ def fleet_heuristic(
             order = (a, b) if f.rng.random() < 0.5 else (b, a)
             for k in order:
                 trial[k] = f.research(k, trial, deadline)
-                pool.add(k, trial[k], f.score(k, trial[k]))
         value = f.value(trial)
         if value >= ACCEPT * best_value - 1e-9 and (move != "perturb" or value > 0):
             current = trial
@@ -274,20 +256,7 @@ def fleet_heuristic(
         else:
             stale += 1
             if stale % RESTART_AFTER == 0:
-                if K > 1 and stale % (RESTART_AFTER * FRESH_EVERY) == 0:
-                    # tours of another basin for the pool: built afresh, in a random order
-                    # (p5.4.r's optimum is four budget-tight tours that no move between
-                    # the tours of its 910 plan reaches)
-                    _fresh(f, K, deadline, pool)
                 current = [t.copy() for t in best]
-                combined = _recombine(f, pool, best_value, deadline) if K > 1 else None
-                if combined is not None:
-                    # the deep searches' ladder goes on: a recombined best is made of tours
-                    # the rounds had found, and may still hold a boxed-in one (p6.2.f)
-                    best, best_value, stale = combined, f.value(combined), 0
-                    current = [t.copy() for t in best]
-                    found["recombine"] = found.get("recombine", 0) + 1
-                    continue
                 # a deep search of one tour of the best, the others fixed, the tours in
                 # turn: its iterations double with every turn of the tours without a new
                 # best (up to DEEP_MAX times), so the single-UAV search's own
@@ -315,40 +284,3 @@ def fleet_heuristic(
         stats={"rounds": rounds, **{f"best_by_{k}": v for k, v in found.items()}},
     )
     return dataclasses.replace(result, runtime_s=time.perf_counter() - began)
-
-
-def _fresh(f: _Fleet, K: int, deadline: float, pool: TourPool) -> None:
-    """Tours built from nothing, one UAV after another in a random order, into the pool."""
-    tours = [np.array([u.start, u.end]) for u in f.fleet.uavs]
-    for k in f.rng.permutation(K).tolist():
-        tours[k] = f.research(k, tours, deadline)
-        pool.add(k, tours[k], f.score(k, tours[k]))
-
-
-def _pool(fleet: Fleet, f: _Fleet, own_scores: bool) -> TourPool:
-    """The tour pool of a search: one per group of identical UAVs, or per UAV when each
-    values the locations its own way."""
-    if own_scores:
-        slots = list(range(fleet.size))
-    else:
-        slots = [0] * fleet.size
-        for g, members in enumerate(fleet.identical_groups()):
-            for k in members:
-                slots[k] = g
-    return TourPool(slots, ~f.ends)
-
-
-def _recombine(f: _Fleet, pool: TourPool, floor: float, deadline: float) -> list | None:
-    """The best disjoint choice of the pool's tours, each searched again with the others
-    fixed (for the locations no chosen tour visits), if it beats ``floor``."""
-    choice = pool.combine(floor)
-    if choice is None:
-        return None
-    tours = [
-        np.array([u.start, u.end]) if tour is None else tour.copy()
-        for u, tour in zip(f.fleet.uavs, choice[1], strict=True)
-    ]
-    for k in range(len(tours)):
-        tours[k] = f.research(k, tours, deadline)
-        pool.add(k, tours[k], f.score(k, tours[k]))
-    return tours if f.value(tours) > floor + 1e-9 else None
