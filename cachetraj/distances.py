@@ -112,16 +112,27 @@ class Metric(ABC):
         if self._matrix is None:
             check_matrix_size(self.n)
             matrix = np.empty((self.n, self.n))
-            cols = np.arange(self.n)
-            step = max(1, (1 << 20) // max(1, self.n))  # rows per block: ~8 MB temporaries
-            for first in range(0, self.n, step):
-                rows = np.arange(first, min(self.n, first + step))
-                block = np.broadcast_arrays(rows[:, None], cols[None, :])
-                matrix[rows[0] : rows[-1] + 1] = self.pairs(*block)
-            np.fill_diagonal(matrix, 0.0)
+            for rows in self.row_blocks():
+                matrix[rows[0] : rows[-1] + 1] = self.block(rows)
             matrix.setflags(write=False)
             self._matrix = matrix
         return self._matrix
+
+    def row_blocks(self) -> list[np.ndarray]:
+        """The locations in consecutive blocks of rows of about a million times each."""
+        step = max(1, (1 << 20) // max(1, self.n))  # ~8 MB temporaries
+        return [np.arange(first, min(self.n, first + step)) for first in range(0, self.n, step)]
+
+    def block(self, rows: np.ndarray) -> np.ndarray:
+        """Times from each location of ``rows`` to every location (``len(rows) x n``, 0 on
+        the diagonal): rows of the dense matrix if it is built, else computed from
+        :meth:`pairs`, so that a pass over all pairs needs no matrix."""
+        if self._matrix is not None:
+            return self._matrix[rows]
+        tails, heads = np.broadcast_arrays(rows[:, None], np.arange(self.n)[None, :])
+        times = np.array(self.pairs(tails, heads), dtype=float)
+        times[np.arange(len(rows)), rows] = 0.0
+        return times
 
     def describe(self) -> str:
         """A one-line statement of the distance and rounding policy."""

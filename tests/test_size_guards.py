@@ -8,10 +8,11 @@ import time
 import numpy as np
 import pytest
 
-from cachetraj import paper_instance, solve
+from cachetraj import check_result, paper_instance, solve
 from cachetraj.cli import main
 from cachetraj.distances import MatrixTooLarge, matrix_limit
 from cachetraj.models.utd import ModelTooLarge, arc_limit, build_utd_model, count_arcs
+from cachetraj.solvers.degree_bound import degree_bound
 
 HUGE = """name = "huge"
 [uav]
@@ -110,18 +111,46 @@ def test_the_model_is_refused_before_it_is_built(monkeypatch):
     assert solve(instance.with_budget(2.0), "exact").status == "optimal"
 
 
-@pytest.mark.parametrize("caching", [False, True])
 @pytest.mark.parametrize("engine", ["scip", "highs-loop"])
-def test_exact_engines_refuse_a_model_over_the_cap(capsys, monkeypatch, tmp_path, engine, caching):
+def test_the_caching_engines_refuse_a_model_over_the_cap(capsys, monkeypatch, tmp_path, engine):
     monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", "1000")
     path = tmp_path / "wide.toml"
-    path.write_text(WIDE + (CACHING if caching else ""))
+    path.write_text(WIDE + CACHING)
     assert main(["solve", str(path), "--method", "exact", "--engine", engine]) == 2
     out, err = capsys.readouterr()
     assert out == ""
     assert err.count("\n") == 1 and err.startswith(f"cachetraj: error: {path}: method 'exact' ")
     assert "1,640 arc variables" in err and "1,000" in err and "'heuristic'" in err
     assert "CACHETRAJ_ARC_LIMIT" in err
+
+
+@pytest.mark.parametrize("engine", ["scip", "highs-loop"])
+def test_over_the_cap_exact_returns_the_search_tour_and_the_degree_bound(monkeypatch, engine):
+    instance = paper_instance(40, budget_min=3.0, seed=2)
+    optimum = solve(instance, "exact").score
+    monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", "100")
+    result = solve(instance, "exact", engine=engine, time_limit=1.0)
+    check_result(instance, result)
+    assert result.method == f"exact/{engine}" and result.status == "time_limit"
+    assert "arc variables" in result.stats["too_large"]
+    assert result.score <= optimum + 1e-9 <= result.bound + 2e-9
+    assert result.bound == degree_bound(instance)
+
+
+def test_over_the_cap_a_tour_through_everything_is_proven(monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", "1000")
+    path = tmp_path / "wide.toml"
+    path.write_text(WIDE)
+    assert main(["solve", str(path), "--method", "exact", "--time-limit", "2"]) == 0
+    assert "optimal" in capsys.readouterr().out  # 60 minutes: every location fits
+
+
+def test_huge_instances_are_refused_when_the_bound_would_not_end_in_time(monkeypatch):
+    # 6 000 locations: 36 million pairs take seconds, over half of a 0.05 s limit
+    monkeypatch.setenv("CACHETRAJ_MATRIX_LIMIT", "1M")
+    instance = paper_instance(6_000, budget_min=8.0, seed=1)
+    with pytest.raises(MatrixTooLarge, match="method 'exact' cannot"):
+        solve(instance, "exact", time_limit=0.05)
 
 
 @pytest.mark.slow

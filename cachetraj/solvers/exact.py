@@ -1,12 +1,31 @@
-"""The exact method, with a choice of engine (the paper's HiGHS loop, branch-and-cut, ...)."""
+"""The exact method, with a choice of engine (the paper's HiGHS loop, branch-and-cut, ...).
+
+Where the exact model is over its size limit (:func:`cachetraj.models.utd.check_model_size`)
+or the dense matrix over its own (:func:`cachetraj.distances.check_matrix_size`), no engine
+can start; the method then returns the ``heuristic`` tour of the time left with the bound of
+:mod:`cachetraj.solvers.degree_bound`, which needs neither, and says so in ``stats``.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from typing import Any
 
+from cachetraj.errors import TooLarge
+from cachetraj.heuristics.ils import heuristic
 from cachetraj.instance import Instance
+from cachetraj.models.utd import check_model_size
 from cachetraj.registry import Registry
 from cachetraj.result import Result
+from cachetraj.solvers.degree_bound import degree_bound
+
+#: Seconds of the tour search beyond the model's size limit when the solve has no time limit.
+SEARCH_WITHOUT_LIMIT = 10.0
+#: Largest share of the time left for the bound's pass over all pairs (without a time limit:
+#: :data:`BOUND_WITHOUT_LIMIT` seconds); an instance whose pass would take longer is refused.
+BOUND_SHARE = 0.5
+BOUND_WITHOUT_LIMIT = 60.0
 
 #: engine name -> "module:function"; each engine has the signature of a method. Its
 #: ``caching`` facet, if any, is its adapter of the joint caching model,
@@ -54,8 +73,56 @@ def solve_exact(
     Returns
     -------
     Result
-        The engine's result; its ``method`` reads ``exact/<engine>``.
+        The engine's result; its ``method`` reads ``exact/<engine>``. Beyond the model's
+        size limit: the ``heuristic`` tour with the degree bound (module docstring), status
+        ``time_limit`` (``feasible`` without a time limit: the search then takes
+        :data:`SEARCH_WITHOUT_LIMIT` seconds), ``stats["too_large"]`` the reason.
     """
     function = ENGINES.get(engine)
     ENGINES.check_options(engine, options, also=("engine",))
+    began = time.perf_counter()
+    try:
+        check_model_size(instance)  # before the engine, whose clock starts after its loading
+    except TooLarge as error:
+        deadline = None if time_limit is None else began + time_limit
+        return _without_model(instance, f"exact/{engine}", error, deadline, seed, began)
     return function(instance, time_limit=time_limit, seed=seed, **options)
+
+
+def _without_model(
+    instance: Instance,
+    method: str,
+    error: TooLarge,
+    deadline: float | None,
+    seed: int,
+    began: float,
+) -> Result:
+    """The heuristic's tour and the degree bound, for an instance no engine can take;
+    ``error`` again if even the bound's pass over all pairs would not end in time."""
+    now = time.perf_counter()
+    allowed = BOUND_WITHOUT_LIMIT if deadline is None else BOUND_SHARE * (deadline - now)
+    bound = degree_bound(instance, deadline=now + max(0.0, allowed))
+    if bound is None:
+        raise error
+    stats = {"too_large": str(error), "bound_kind": "degree", "bound_s": time.perf_counter() - now}
+    search = SEARCH_WITHOUT_LIMIT if deadline is None else deadline - time.perf_counter()
+    try:
+        found = heuristic(instance, time_limit=max(0.0, search), seed=seed)
+    except TooLarge:  # no coordinates for the search without a matrix: the direct hop
+        found = None
+    if found is None or found.status == "infeasible":
+        hop = [instance.start, instance.end]
+        if not instance.fits(hop):
+            return Result.infeasible(method, runtime_s=time.perf_counter() - began, stats=stats)
+        found = Result.from_indices(instance, hop, method=method, status="feasible")
+    stats.update({f"search_{key}": value for key, value in found.stats.items()})
+    proven = found.score >= bound - 1e-9 * max(1.0, abs(bound))
+    status = "optimal" if proven else ("feasible" if deadline is None else "time_limit")
+    return dataclasses.replace(
+        found,
+        method=method,
+        status=status,
+        bound=found.score if proven else max(bound, found.score),
+        runtime_s=time.perf_counter() - began,
+        stats=stats,
+    )
