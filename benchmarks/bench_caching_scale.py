@@ -22,6 +22,8 @@ installation. ``--time-limit`` then sets T (default each case's own limit).
     python benchmarks/bench_caching_scale.py                  # the four cases (about 5 min)
     python benchmarks/bench_caching_scale.py --cases 1k       # only 1 000 x 10 000
     python benchmarks/bench_caching_scale.py --cli --cases 1k 10k   # through the CLI
+    python benchmarks/bench_caching_scale.py --cli --cases 1k 10k \\
+        --methods most-popular joint exact --time-limit 60   # exact: pair, bound, gap
 """
 
 from __future__ import annotations
@@ -109,6 +111,8 @@ def worker(case: str, method: str, seed: int) -> dict:
         "total_s": round(checked - began, 2),
         "peak_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "reward": round(reward, 3),
+        "bound": None if result.bound is None else round(result.bound, 3),
+        "gap_pct": None if result.gap is None else round(100 * result.gap, 2),
         "visited": result.visited - 1,
         "cached": len(result.cache),
         "sparse": catalogue.is_sparse,
@@ -190,6 +194,8 @@ def check_cli(case: str, method: str, seed: int, time_limit: float, run: dict) -
         "total_s": run["wall_s"],
         "peak_mb": run["peak_mb"],
         "reward": round(reward, 3),
+        "bound": None if record["bound"] is None else round(record["bound"], 3),
+        "gap_pct": None if record["gap"] is None else round(100 * record["gap"], 2),
         "visited": result.visited - 1,
         "cached": len(record["cache"]),
     }
@@ -205,6 +211,13 @@ def main(argv=None) -> int:
         help="CSV (default results/bench_caching_scale.csv, with --cli ..._scale_cli.csv)",
     )
     parser.add_argument("--cli", action="store_true", help="through cachetraj solve (see above)")
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        default=list(METHODS),
+        help="caching methods (most-popular first: the gains are against it); exact reports "
+        "its bound and gap",
+    )
     parser.add_argument("--time-limit", type=float, help="--cli: the CLI's --time-limit")
     parser.add_argument("--worker", nargs=2, metavar=("N", "METHOD"), help=argparse.SUPPRESS)
     parser.add_argument("--cli-worker", nargs=2, help=argparse.SUPPRESS)
@@ -227,7 +240,7 @@ def main(argv=None) -> int:
         subprocess.run([sys.executable, __file__, "--warm-up"], check=True)
     rows = []
     for case in args.cases:
-        for method in METHODS:
+        for method in args.methods:
             limit = CASES[case][-1] if args.time_limit is None else args.time_limit
             command = [sys.executable, __file__, "--seed", str(args.seed)]
             if args.cli:
@@ -269,6 +282,7 @@ def print_table(rows: list[dict]) -> None:
         ("reward", "reward"),
         ("visited", "visited"),
         ("vs_popular_pct", "vs pop %"),
+        ("gap_pct", "gap %"),
     ]
     text = [[head for _, head in columns]]
     for row in rows:

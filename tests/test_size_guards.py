@@ -3,6 +3,7 @@ instances, and the heuristic honours its time limit at 200 000 locations."""
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -112,16 +113,18 @@ def test_the_model_is_refused_before_it_is_built(monkeypatch):
 
 
 @pytest.mark.parametrize("engine", ["scip", "highs-loop"])
-def test_the_caching_engines_refuse_a_model_over_the_cap(capsys, monkeypatch, tmp_path, engine):
+def test_over_the_cap_caching_exact_returns_the_joint_pair_and_a_bound(
+    capsys, monkeypatch, tmp_path, engine
+):
     monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", "1000")
     path = tmp_path / "wide.toml"
     path.write_text(WIDE + CACHING)
-    assert main(["solve", str(path), "--method", "exact", "--engine", engine]) == 2
-    out, err = capsys.readouterr()
-    assert out == ""
-    assert err.count("\n") == 1 and err.startswith(f"cachetraj: error: {path}: method 'exact' ")
-    assert "1,640 arc variables" in err and "1,000" in err and "'heuristic'" in err
-    assert "CACHETRAJ_ARC_LIMIT" in err
+    command = ["solve", str(path), "--method", "exact", "--engine", engine, "--json"]
+    assert main([*command, "--time-limit", "1"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["method"] == f"exact/{engine}" and record["cache"]
+    assert "1,640 arc variables" in record["stats"]["too_large"]
+    assert record["bound"] >= record["score"] > 0
 
 
 @pytest.mark.parametrize("engine", ["scip", "highs-loop"])

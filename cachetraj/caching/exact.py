@@ -20,6 +20,11 @@ exact knapsack; with delivery time, within the minutes the tour leaves too), and
 least proven upper bound; on the time limit the best pair, the bound and the gap are
 returned, as for UTD. The ``joint`` heuristic provides the first
 incumbent and the solver's start.
+
+At scale (where :func:`cachetraj.caching.large.is_large` sends the heuristics to the sparse
+path, or the UTD model is over its size limit) no joint model is built: the method returns
+the ``joint`` pair of its time limit with the bound of :mod:`cachetraj.caching.bounds`
+(status ``time_limit``, ``stats["too_large"]`` the reason), as the UTD method does.
 """
 
 from __future__ import annotations
@@ -31,12 +36,15 @@ from typing import Any
 
 import pyomo.environ as pyo
 
+from cachetraj.caching.bounds import caching_bound
 from cachetraj.caching.catalogue import Catalogue, check_alignment
 from cachetraj.caching.heuristics import alternating, cache_for_tour, caching_result
+from cachetraj.caching.large import is_large
 from cachetraj.caching.methods import ENGINES
 from cachetraj.caching.model import build_caching_model, start_values
 from cachetraj.caching.search import joint
 from cachetraj.caching.separation import RewardSeparator
+from cachetraj.errors import TooLarge
 from cachetraj.heuristics.greedy import shortest_start
 from cachetraj.heuristics.ils import warm_up
 from cachetraj.instance import Instance
@@ -44,6 +52,7 @@ from cachetraj.models.utd import check_model_size
 from cachetraj.paths import reachable
 from cachetraj.result import Result
 from cachetraj.solvers.conflicts import ConflictCliques, conflict_matrix
+from cachetraj.solvers.exact import search_with_bound
 from cachetraj.solvers.outcome import Incumbent, proven
 
 #: Seconds of the ``joint`` heuristic that gives the exact solve its first incumbent.
@@ -100,7 +109,8 @@ def solve_exact(
     -------
     Result
         ``optimal``, ``time_limit`` (best pair, least bound, gap), ``feasible`` (a solver
-        tour overran the budget in exact arithmetic: no proof) or ``infeasible``.
+        tour overran the budget in exact arithmetic: no proof) or ``infeasible``; at scale
+        the ``joint`` pair with a bound computed without a model (module docstring).
     """
     # the start heuristic's compiled search is loaded before the clock, as in every method
     load_s = warm_up() if warm_start else 0.0
@@ -108,8 +118,16 @@ def solve_exact(
     ENGINES.check(engine)
     method = f"exact/{engine}"
     check_alignment(instance, catalogue)
-    check_model_size(instance)  # before the start heuristic's second
     deadline = None if time_limit is None else began + time_limit
+    try:
+        if is_large(instance, catalogue):  # before the size check, which builds the matrix
+            raise TooLarge(
+                f"{instance.n} locations x {catalogue.n_files} files take the heuristics' "
+                "large path: no joint model is built"
+            )
+        check_model_size(instance)  # before the start heuristic's second
+    except TooLarge as error:
+        return _without_model(instance, catalogue, method, error, deadline, seed, began)
     first = shortest_start(instance)  # a detour may fit where the direct hop does not
     if first is None:
         return Result.infeasible(method, runtime_s=time.perf_counter() - began)
@@ -156,6 +174,30 @@ def solve_exact(
         bound=incumbent.value if status == "optimal" else max(bound, incumbent.value),
         stats=stats,
     )
+
+
+def _without_model(
+    instance: Instance,
+    catalogue: Catalogue,
+    method: str,
+    error: TooLarge,
+    deadline: float | None,
+    seed: int,
+    began: float,
+) -> Result:
+    """The ``joint`` pair of the time left with the bound of :mod:`cachetraj.caching.bounds`,
+    where the joint model is not built; ``error`` again if the bound would not end in time."""
+    result = search_with_bound(
+        method,
+        str(error),
+        deadline,
+        began,
+        lambda until: caching_bound(instance, catalogue, until),
+        lambda seconds: joint(instance, catalogue, time_limit=seconds, seed=seed),
+    )
+    if result is None:
+        raise error
+    return result
 
 
 def _trivial_bound(model: pyo.ConcreteModel) -> float:

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from typing import Any
 
 from cachetraj.errors import TooLarge
 from cachetraj.heuristics.ils import heuristic
 from cachetraj.instance import Instance
-from cachetraj.models.utd import check_model_size
 from cachetraj.registry import Registry
 from cachetraj.result import Result
 from cachetraj.solvers.degree_bound import degree_bound
@@ -80,6 +80,9 @@ def solve_exact(
     """
     function = ENGINES.get(engine)
     ENGINES.check_options(engine, options, also=("engine",))
+    # here, not at the top: the engine registry is read on paths that never load Pyomo
+    from cachetraj.models.utd import check_model_size
+
     began = time.perf_counter()
     try:
         check_model_size(instance)  # before the engine, whose clock starts after its loading
@@ -99,23 +102,55 @@ def _without_model(
 ) -> Result:
     """The heuristic's tour and the degree bound, for an instance no engine can take;
     ``error`` again if even the bound's pass over all pairs would not end in time."""
+
+    def bound_of(until: float) -> tuple[float, str] | None:
+        bound = degree_bound(instance, deadline=until)
+        return None if bound is None else (bound, "degree")
+
+    def search(seconds: float) -> Result:
+        try:
+            return heuristic(instance, time_limit=seconds, seed=seed)
+        except TooLarge:  # no coordinates for the search without a matrix: the direct hop
+            hop = [instance.start, instance.end]
+            if not instance.fits(hop):
+                return Result.infeasible(method)
+            return Result.from_indices(instance, hop, method=method, status="feasible")
+
+    result = search_with_bound(method, str(error), deadline, began, bound_of, search)
+    if result is None:
+        raise error
+    return result
+
+
+def search_with_bound(
+    method: str,
+    reason: str,
+    deadline: float | None,
+    began: float,
+    bound_of: Callable[[float], tuple[float, str] | None],
+    search: Callable[[float], Result],
+) -> Result | None:
+    """A heuristic's answer and a bound computed without a model, as an exact result.
+
+    ``bound_of(until)`` gives ``(bound, kind)``, or ``None`` if it cannot end by ``until``
+    (:data:`BOUND_SHARE` of the time left; then this returns ``None``); ``search(seconds)``
+    the heuristic's result in the time left (:data:`SEARCH_WITHOUT_LIMIT` seconds without a
+    ``deadline``). Status ``optimal`` if the answer meets the bound, else ``time_limit``
+    (``feasible`` without a deadline); ``stats["too_large"]`` is ``reason``.
+    """
     now = time.perf_counter()
     allowed = BOUND_WITHOUT_LIMIT if deadline is None else BOUND_SHARE * (deadline - now)
-    bound = degree_bound(instance, deadline=now + max(0.0, allowed))
-    if bound is None:
-        raise error
-    stats = {"too_large": str(error), "bound_kind": "degree", "bound_s": time.perf_counter() - now}
-    search = SEARCH_WITHOUT_LIMIT if deadline is None else deadline - time.perf_counter()
-    try:
-        found = heuristic(instance, time_limit=max(0.0, search), seed=seed)
-    except TooLarge:  # no coordinates for the search without a matrix: the direct hop
-        found = None
-    if found is None or found.status == "infeasible":
-        hop = [instance.start, instance.end]
-        if not instance.fits(hop):
-            return Result.infeasible(method, runtime_s=time.perf_counter() - began, stats=stats)
-        found = Result.from_indices(instance, hop, method=method, status="feasible")
+    bounded = bound_of(now + max(0.0, allowed))
+    if bounded is None:
+        return None
+    bound, kind = bounded
+    stats = {"too_large": reason, "bound_kind": kind, "bound_s": time.perf_counter() - now}
+    left = SEARCH_WITHOUT_LIMIT if deadline is None else deadline - time.perf_counter()
+    found = search(max(0.0, left))
     stats.update({f"search_{key}": value for key, value in found.stats.items()})
+    runtime_s = time.perf_counter() - began
+    if found.status == "infeasible":
+        return dataclasses.replace(found, method=method, runtime_s=runtime_s, stats=stats)
     proven = found.score >= bound - 1e-9 * max(1.0, abs(bound))
     status = "optimal" if proven else ("feasible" if deadline is None else "time_limit")
     return dataclasses.replace(
@@ -123,6 +158,6 @@ def _without_model(
         method=method,
         status=status,
         bound=found.score if proven else max(bound, found.score),
-        runtime_s=time.perf_counter() - began,
+        runtime_s=runtime_s,
         stats=stats,
     )
