@@ -6,11 +6,12 @@ its time limit with the degree bound (:mod:`cachetraj.solvers.degree_bound`). Ea
 scenario of the paper's distribution (``--n`` locations, D_max ``--budget`` minutes, seed 1)
 solved by ``cachetraj solve --method exact --time-limit T --json`` in a fresh process (the
 machine code compiled once before, untimed, as after an installation); with ``--no-matrix``
-also with ``CACHETRAJ_MATRIX_LIMIT`` below the dense matrix, so that neither the model nor the
-matrix is built. Printed and written as CSV: status, score, bound, gap, the solve's own time,
-the process's wall time and peak memory; each tour is re-checked here.
+also with ``CACHETRAJ_MATRIX_LIMIT`` below the dense matrix (the path of instances past the
+matrix's cap; with times that obey the triangle inequality the matrix is not built either
+way). Printed and written as CSV: status, score, bound, gap, the solve's own time, the
+process's wall time and peak memory; each tour is re-checked here.
 
-    python benchmarks/bench_exact_beyond.py --n 2000 10000 --time-limit 60 --no-matrix
+    python benchmarks/bench_exact_beyond.py --n 2000 10000 16000 --time-limit 60
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def run_case(n: int, budget: float, time_limit: float, matrix_limit: str | None)
     return {
         "n": n,
         "budget_min": budget,
-        "matrix": "no" if matrix_limit else "yes",
+        "matrix_limit": matrix_limit or "default",
         "time_limit_s": time_limit,
         "status": record["status"],
         "score": round(record["score"], 3),

@@ -91,6 +91,9 @@ class Metric(ABC):
     """Travel times between the locations of one instance."""
 
     kind: str
+    #: Whether no direct time is longer than a path through other locations (so the direct
+    #: times are the shortest, and pruning by the budget needs no dense matrix).
+    triangle: bool = False
 
     def __init__(self, n: int):
         self.n = n
@@ -123,15 +126,16 @@ class Metric(ABC):
         step = max(1, (1 << 20) // max(1, self.n))  # ~8 MB temporaries
         return [np.arange(first, min(self.n, first + step)) for first in range(0, self.n, step)]
 
-    def block(self, rows: np.ndarray) -> np.ndarray:
-        """Times from each location of ``rows`` to every location (``len(rows) x n``, 0 on
-        the diagonal): rows of the dense matrix if it is built, else computed from
-        :meth:`pairs`, so that a pass over all pairs needs no matrix."""
+    def block(self, rows: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
+        """Times from each location of ``rows`` to each of ``columns`` (default every
+        location; 0 from a location to itself): the dense matrix's if it is built, else
+        computed from :meth:`pairs`, so that a pass over all pairs needs no matrix."""
+        columns = np.arange(self.n) if columns is None else np.asarray(columns)
         if self._matrix is not None:
-            return self._matrix[rows]
-        tails, heads = np.broadcast_arrays(rows[:, None], np.arange(self.n)[None, :])
+            return self._matrix[np.ix_(rows, columns)]
+        tails, heads = np.broadcast_arrays(rows[:, None], columns[None, :])
         times = np.array(self.pairs(tails, heads), dtype=float)
-        times[np.arange(len(rows)), rows] = 0.0
+        times[tails == heads] = 0.0
         return times
 
     def describe(self) -> str:
@@ -143,6 +147,11 @@ class Metric(ABC):
         """The metric of the flight alone (this one, except for :class:`MissionCost`)."""
         return self
 
+    @property
+    def has_matrix(self) -> bool:
+        """Whether the dense matrix is built (:meth:`matrix` then costs nothing)."""
+        return self._matrix is not None
+
 
 class EuclideanTime(Metric):
     """Unrounded planar Euclidean distance divided by a speed.
@@ -153,6 +162,7 @@ class EuclideanTime(Metric):
     """
 
     kind = "euclidean"
+    triangle = True
 
     def __init__(self, coords: np.ndarray, speed_kmh: float | None = None):
         super().__init__(len(coords))
@@ -178,6 +188,7 @@ class GeodesicTime(Metric):
     """
 
     kind = "geodesic"
+    triangle = True
 
     def __init__(self, latlon: np.ndarray, speed_kmh: float):
         from cachetraj.geo import check_latlon
@@ -246,6 +257,7 @@ class MissionCost(Metric):
                 field="hover_min",
             )
         hover.setflags(write=False)
+        self.triangle = flight.triangle  # the halves of the hovers keep it (docstring)
         self._flight = flight
         self.hover = hover
         self.energy = energy

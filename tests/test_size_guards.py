@@ -9,10 +9,16 @@ import time
 import numpy as np
 import pytest
 
-from cachetraj import check_result, paper_instance, solve
+from cachetraj import Instance, check_result, paper_instance, solve
 from cachetraj.cli import main
 from cachetraj.distances import MatrixTooLarge, matrix_limit
-from cachetraj.models.utd import ModelTooLarge, arc_limit, build_utd_model, count_arcs
+from cachetraj.models.utd import (
+    ModelTooLarge,
+    arc_limit,
+    build_utd_model,
+    check_model_size,
+    count_arcs,
+)
 from cachetraj.solvers.degree_bound import degree_bound
 
 HUGE = """name = "huge"
@@ -110,6 +116,26 @@ def test_the_model_is_refused_before_it_is_built(monkeypatch):
         build_utd_model(instance)
     # the budget prunes: a short one leaves a model under the same cap
     assert solve(instance.with_budget(2.0), "exact").status == "optimal"
+
+
+@pytest.mark.parametrize(("budget", "path"), [(3.0, False), (1.5, True), (8.0, False)])
+def test_the_size_check_counts_the_models_arcs_without_the_matrix(monkeypatch, budget, path):
+    def fresh():
+        closed = paper_instance(60, budget_min=budget, seed=2)
+        if not path:
+            return closed
+        return Instance.from_coordinates(
+            closed.coords, closed.scores, budget=budget, end=60, speed_kmh=70.0
+        )
+
+    arcs = count_arcs(fresh())  # by Dijkstra on the matrix
+    monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", str(arcs))
+    instance = fresh()
+    check_model_size(instance)
+    monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", str(arcs - 1))
+    with pytest.raises(ModelTooLarge, match=f"{arcs:,} arc variables"):
+        check_model_size(instance)
+    assert not instance.metric.has_matrix
 
 
 @pytest.mark.parametrize("engine", ["scip", "highs-loop"])

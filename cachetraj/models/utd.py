@@ -43,6 +43,7 @@ from collections.abc import Collection, Iterable, Iterator
 import numpy as np
 import pyomo.environ as pyo
 
+from cachetraj.distances import check_matrix_size
 from cachetraj.errors import InputError, TooLarge
 from cachetraj.instance import BUDGET_TOL, Instance
 from cachetraj.paths import detours, reachable_within
@@ -107,7 +108,7 @@ def _arc_blocks(
     Blocks of about a million entries keep the temporaries small at 16 000 locations, where
     the whole mask alone would take 256 MB and its sums of times 2 GB.
     """
-    times = instance.times
+    metric = instance.metric
     s, e = instance.start, instance.end
     heads = np.flatnonzero(ok)
     step = max(1, (1 << 20) // max(1, len(heads)))
@@ -117,8 +118,10 @@ def _arc_blocks(
         if not instance.closed:  # a path never enters its start nor leaves its end
             mask &= (heads != s)[None, :] & (tails != e)[:, None]
         if to is not None:
-            # the sums of an arc-by-arc test, in its order: the same arcs to the bit
-            length = to[tails, None] + times[np.ix_(tails, heads)] + back[None, heads]
+            # the sums of an arc-by-arc test, in its order: the same arcs to the bit (the
+            # matrix's rows once it is built, else computed: the same numbers)
+            times = metric.block(tails, heads)
+            length = to[tails, None] + times + back[None, heads]
             mask &= length <= instance.budget + BUDGET_TOL
         yield tails, heads, mask
 
@@ -183,8 +186,26 @@ def arc_limit() -> int:
 
 def check_model_size(instance: Instance) -> None:
     """Refuse (:class:`ModelTooLarge`) an instance whose exact model, pruned by the budget,
-    has more than :func:`arc_limit` arcs; the engines call it before any other work."""
-    _check_arc_count(instance, count_arcs(instance), prune=True)
+    has more than :func:`arc_limit` arcs; the engines call it before any other work.
+
+    Where the times obey the triangle inequality and the dense matrix is not built yet, the
+    arcs are counted from the metric by blocks of rows, so that a refusal builds no matrix.
+    """
+    n = instance.n
+    if n * (n - 1) <= arc_limit():
+        return  # not even every arc would be too many
+    metric = instance.metric
+    if metric.triangle and not metric.has_matrix:
+        check_matrix_size(n)  # the engines would build it: refused as it would be
+        everyone = np.arange(n)
+        # the direct times are the shortest: the detours without Dijkstra on a matrix
+        to = metric.pairs(np.full(n, instance.start), everyone)
+        back = metric.pairs(everyone, np.full(n, instance.end))
+        ok = reachable_within(instance, to, back)
+        count = sum(int(mask.sum()) for *_, mask in _arc_blocks(instance, ok, to, back))
+    else:
+        count = count_arcs(instance)
+    _check_arc_count(instance, count, prune=True)
 
 
 def _check_arc_count(instance: Instance, count: int, prune: bool) -> None:
