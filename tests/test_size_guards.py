@@ -4,6 +4,7 @@ instances, and the heuristic honours its time limit at 200 000 locations."""
 from __future__ import annotations
 
 import json
+import logging
 import time
 
 import numpy as np
@@ -154,11 +155,17 @@ def test_over_the_cap_caching_exact_returns_the_joint_pair_and_a_bound(
 
 
 @pytest.mark.parametrize("engine", ["scip", "highs-loop"])
-def test_over_the_cap_exact_returns_the_search_tour_and_the_degree_bound(monkeypatch, engine):
+def test_over_the_cap_exact_returns_the_search_tour_and_the_degree_bound(
+    monkeypatch, caplog, engine
+):
     instance = paper_instance(40, budget_min=3.0, seed=2)
     optimum = solve(instance, "exact").score
     monkeypatch.setenv("CACHETRAJ_ARC_LIMIT", "100")
-    result = solve(instance, "exact", engine=engine, time_limit=1.0)
+    # an earlier CLI test stops the package's logger at its own stderr handler
+    monkeypatch.setattr(logging.getLogger("cachetraj"), "propagate", True)
+    with caplog.at_level(logging.WARNING, logger="cachetraj"):
+        result = solve(instance, "exact", engine=engine, time_limit=1.0)
+    assert "No model is built" in caplog.text  # the CLI shows it on stderr
     check_result(instance, result)
     assert result.method == f"exact/{engine}" and result.status == "time_limit"
     assert "arc variables" in result.stats["too_large"]

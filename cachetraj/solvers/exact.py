@@ -9,6 +9,7 @@ can start; the method then returns the ``heuristic`` tour of the time left with 
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 from collections.abc import Callable
 from typing import Any
@@ -19,6 +20,8 @@ from cachetraj.instance import Instance
 from cachetraj.registry import Registry
 from cachetraj.result import Result
 from cachetraj.solvers.degree_bound import degree_bound
+
+log = logging.getLogger(__name__)
 
 #: Seconds of the tour search beyond the model's size limit when the solve has no time limit.
 SEARCH_WITHOUT_LIMIT = 10.0
@@ -144,6 +147,9 @@ def search_with_bound(
     if bounded is None:
         return None
     bound, kind = bounded
+    log.warning(
+        "%s. No model is built: the answer is the heuristic's, with the %s bound", reason, kind
+    )
     stats = {"too_large": reason, "bound_kind": kind, "bound_s": time.perf_counter() - now}
     left = SEARCH_WITHOUT_LIMIT if deadline is None else deadline - time.perf_counter()
     found = search(max(0.0, left))
