@@ -22,7 +22,7 @@ import numpy as np
 
 from cachetraj.caching.catalogue import CAPACITY_TOL, Catalogue
 from cachetraj.instance import Instance
-from cachetraj.solvers.degree_bound import degree_bound
+from cachetraj.solvers.degree_bound import degree_bound, fractional_knapsack
 
 
 def fractional_cache_value(values: np.ndarray, sizes: np.ndarray, capacity: float) -> float:
@@ -30,17 +30,7 @@ def fractional_cache_value(values: np.ndarray, sizes: np.ndarray, capacity: floa
     a file split if need be (an upper bound on every cache's)."""
     values, sizes = np.asarray(values, dtype=float), np.asarray(sizes, dtype=float)
     keep = values > 0
-    values, sizes = values[keep], sizes[keep]
-    ratio = np.divide(values, sizes, out=np.full(len(values), np.inf), where=sizes > 0)
-    order = np.argsort(-ratio, kind="stable")
-    filled = np.cumsum(sizes[order])
-    room = capacity + CAPACITY_TOL
-    whole = int(np.searchsorted(filled, room, side="right"))
-    total = float(values[order[:whole]].sum())
-    if whole < len(order):
-        left = room - (filled[whole - 1] if whole else 0.0)
-        total += float(values[order[whole]]) * left / float(sizes[order[whole]])
-    return total
+    return fractional_knapsack(values[keep], sizes[keep], capacity + CAPACITY_TOL)
 
 
 def location_reward_bounds(catalogue: Catalogue) -> np.ndarray:

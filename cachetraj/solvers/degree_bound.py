@@ -110,14 +110,15 @@ def degree_bound(instance: Instance, deadline: float = math.inf) -> float | None
     else:
         capacity = instance.budget + BUDGET_TOL - 0.5 * (out[s] + into[e])
         alone = 0.0
-    bound = instance.fixed_score + max(alone, _fractional_knapsack(scores, weights, capacity))
+    bound = instance.fixed_score + max(alone, fractional_knapsack(scores, weights, capacity))
     if instance.integer_scores:
         bound = math.floor(bound + 1e-9 * max(1.0, abs(bound)))
     return float(bound)
 
 
-def _fractional_knapsack(values: np.ndarray, weights: np.ndarray, capacity: float) -> float:
-    # the LP of the 0-1 knapsack: items by value per weight, the last one split
+def fractional_knapsack(values: np.ndarray, weights: np.ndarray, capacity: float) -> float:
+    """The LP of the 0-1 knapsack of items of ``values`` (> 0) and ``weights`` (>= 0): the
+    items by value per weight, the first that does not fit split (0 below zero capacity)."""
     if capacity < 0 or not np.isfinite(capacity):
         return 0.0 if capacity < 0 else float(values.sum())
     ratio = np.divide(values, weights, out=np.full(len(values), np.inf), where=weights > 0)
