@@ -56,7 +56,9 @@ def location_reward_bounds(catalogue: Catalogue) -> np.ndarray:
     return np.bincount(rows, weights=values * share, minlength=catalogue.n_locations)
 
 
-def caching_bound(instance: Instance, catalogue: Catalogue, deadline: float = math.inf):
+def caching_bound(
+    instance: Instance, catalogue: Catalogue, deadline: float = math.inf
+) -> tuple[float, str]:
     """The lesser of the two bounds of the module docstring on every pair's reward.
 
     Returns ``(bound, kind)``: ``kind`` is ``catalogue`` or ``degree``, whichever is less;

@@ -127,7 +127,7 @@ def solve_exact(
             )
         check_model_size(instance)  # before the start heuristic's second
     except TooLarge as error:
-        return _without_model(instance, catalogue, method, error, deadline, seed, began)
+        return _without_model(instance, catalogue, method, str(error), deadline, seed, began)
     first = shortest_start(instance)  # a detour may fit where the direct hop does not
     if first is None:
         return Result.infeasible(method, runtime_s=time.perf_counter() - began)
@@ -180,23 +180,22 @@ def _without_model(
     instance: Instance,
     catalogue: Catalogue,
     method: str,
-    error: TooLarge,
+    reason: str,
     deadline: float | None,
     seed: int,
     began: float,
 ) -> Result:
     """The ``joint`` pair of the time left with the bound of :mod:`cachetraj.caching.bounds`,
-    where the joint model is not built; ``error`` again if the bound would not end in time."""
+    where the joint model is not built."""
     result = search_with_bound(
         method,
-        str(error),
+        reason,
         deadline,
         began,
         lambda until: caching_bound(instance, catalogue, until),
         lambda seconds: joint(instance, catalogue, time_limit=seconds, seed=seed),
     )
-    if result is None:
-        raise error
+    assert result is not None  # the catalogue's bound needs no pass over the pairs
     return result
 
 

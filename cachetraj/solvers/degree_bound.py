@@ -12,11 +12,11 @@ every tour's score. The one exception, a closed tour through one location only (
 by the depot), is covered by the best single location. Only direct hop times enter, so the
 bound holds whether or not the times obey the triangle inequality.
 
-It is weak beside the LP bound (10-75 % above the optimum on OPLib instances of 48-300 nodes)
-but costs one pass over the pairs, a block of rows at a time from the instance's metric:
-about a second at 10 000 locations and a few megabytes, where the exact model would hold 10^8
-arcs. The ``exact`` method falls back on it where the model is over its size limit
-(:func:`cachetraj.solvers.exact.solve_exact`).
+It is weak beside the LP bound (9-76 % above the optimum on 20 OPLib instances of 48-299
+nodes) but costs one pass over the pairs, a block of rows at a time from the instance's
+metric, in a few megabytes: at 10 000 locations 0.9 s from the matrix's rows, 6 s computing
+the pairs, where the exact model would hold 10^8 arcs. The ``exact`` method falls back on it
+where the model is over its size limit (:func:`cachetraj.solvers.exact.solve_exact`).
 """
 
 from __future__ import annotations
