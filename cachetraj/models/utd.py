@@ -136,8 +136,7 @@ def _arcs(instance: Instance, prune: bool) -> tuple[list[tuple[int, int]], np.nd
         Over :func:`arc_limit` arcs, checked before any is listed.
     """
     ok, to, back = _prune(instance, prune)
-    count = sum(int(mask.sum()) for *_, mask in _arc_blocks(instance, ok, to, back))
-    _check_arc_count(instance, count, prune)
+    _check_arc_count(instance, _count(instance, ok, to, back), prune)
     arcs: list[tuple[int, int]] = []
     for tails, heads, mask in _arc_blocks(instance, ok, to, back):
         rows, columns = np.nonzero(mask)
@@ -151,19 +150,28 @@ def model_arcs(instance: Instance, *, prune: bool = True) -> list[tuple[int, int
     return _arcs(instance, prune)[0]
 
 
-def _prune(instance: Instance, prune: bool):
+def _prune(instance: Instance, prune: bool, direct: bool = False):
     """The mask of the locations arcs may touch and the detours that prune them (``None``
-    without pruning)."""
+    without pruning); ``direct``: the direct times as the detours, which needs no matrix
+    (they are the shortest where the times obey the triangle inequality)."""
     if not prune:
         return np.ones(instance.n, dtype=bool), None, None
-    to, back = detours(instance)
+    if direct:
+        n, metric, everyone = instance.n, instance.metric, np.arange(instance.n)
+        to = metric.pairs(np.full(n, instance.start), everyone)
+        back = metric.pairs(everyone, np.full(n, instance.end))
+    else:
+        to, back = detours(instance)
     return reachable_within(instance, to, back), to, back
+
+
+def _count(instance: Instance, ok: np.ndarray, to, back) -> int:
+    return sum(int(mask.sum()) for *_, mask in _arc_blocks(instance, ok, to, back))
 
 
 def count_arcs(instance: Instance, *, prune: bool = True) -> int:
     """Arc variables :func:`build_utd_model` would create, counted without building it."""
-    blocks = _arc_blocks(instance, *_prune(instance, prune))
-    return sum(int(mask.sum()) for *_, mask in blocks)
+    return _count(instance, *_prune(instance, prune))
 
 
 def arc_limit() -> int:
@@ -194,18 +202,10 @@ def check_model_size(instance: Instance) -> None:
     n = instance.n
     if n * (n - 1) <= arc_limit():
         return  # not even every arc would be too many
-    metric = instance.metric
-    if metric.triangle and not metric.has_matrix:
+    direct = instance.metric.triangle and not instance.metric.has_matrix
+    if direct:
         check_matrix_size(n)  # the engines would build it: refused as it would be
-        everyone = np.arange(n)
-        # the direct times are the shortest: the detours without Dijkstra on a matrix
-        to = metric.pairs(np.full(n, instance.start), everyone)
-        back = metric.pairs(everyone, np.full(n, instance.end))
-        ok = reachable_within(instance, to, back)
-        count = sum(int(mask.sum()) for *_, mask in _arc_blocks(instance, ok, to, back))
-    else:
-        count = count_arcs(instance)
-    _check_arc_count(instance, count, prune=True)
+    _check_arc_count(instance, _count(instance, *_prune(instance, True, direct)), prune=True)
 
 
 def _check_arc_count(instance: Instance, count: int, prune: bool) -> None:
