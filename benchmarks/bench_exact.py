@@ -61,6 +61,7 @@ ABLATION = {
     "scip-no-root-fixing": {"root_fixing": False},
     "scip-no-conflicts": {"conflicts": False},
     "scip-no-tour-search": {"tour_search": False},
+    "scip-all-root-cuts": {"binding_cuts": False},
 }
 
 #: label -> options of the scip engine, for ``--configs`` (the ablation's and the new ones)

@@ -349,6 +349,25 @@ def test_root_fixing_keeps_every_better_tour(instance):
     assert fixing.bound is None or fixing.bound >= best.score - 1e-6
 
 
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10**6), n=st.integers(10, 25), budget=st.floats(2.0, 6.0))
+def test_root_fixing_binding_cuts_keep_the_root_bound(seed, n, budget):
+    # the cuts given to SCIP are the LP's binding ones, a subset of all, and the LP over
+    # every arc with only them has the optimum of the LP with all of them
+    instance = paper_instance(n, budget, seed=seed)
+    start_tour = heuristic_start(instance, time_limit=0.05)
+    if start_tour is None:
+        return
+    arcs = list(build_utd_model(instance).A)
+    every = root_fixing(instance, arcs, reachable(instance), start_tour, binding_only=False)
+    binding = root_fixing(instance, arcs, reachable(instance), start_tour)
+    assert every.stats["converged"] and binding.stats["converged"]
+    assert all(cut in every.cuts for cut in binding.cuts)
+    assert binding.stats["cuts_kept"] == len(binding.cuts) <= binding.stats["cuts"]
+    full = root_lp(instance, every.cuts)[0].value()
+    assert root_lp(instance, binding.cuts)[0].value() == pytest.approx(full, rel=1e-7, abs=1e-7)
+
+
 @settings(max_examples=15, deadline=None)
 @given(
     seed=st.integers(0, 10**6),

@@ -949,6 +949,7 @@ def solve_scip(
     visits_first: bool = True,
     start_time: float | None = None,
     root_fixing: bool = True,
+    binding_cuts: bool = True,
     conflicts: bool = True,
     tour_search: bool = True,
     verbose: bool = False,
@@ -980,10 +981,22 @@ verbose, progress
     root_fixing
         Before SCIP, drop the arcs and visits that no tour better than the start tour can
         use, by the reduced costs of the root LP priced over every arc
-        (:mod:`cachetraj.solvers.root_fixing`: cuts for a fifth of the time limit at most,
-        the pricing as long again), and give SCIP that LP's subtour cuts as rows. Measured
-        on 8 OPLib instances of 100-280 nodes (60 s each, one run): 5 proven instead of 4,
-        mean gap 10.2 % instead of 15.3 %.
+        (:mod:`cachetraj.solvers.root_fixing`: cuts until none is violated, for a fifth of
+        the time limit at most, the pricing as long again), and give SCIP that LP's
+        subtour cuts as rows. Measured on 8 OPLib instances of 100-280 nodes (60 s each,
+        one run): 5 proven instead of 4, mean gap 10.2 % instead of 15.3 %. An earlier
+        version stopped separating once the bound stalled for ten rounds: on the 54 OPLib
+        instances below 200 nodes that took 8 s or more, 60 s, side by side, without that
+        stop 34 proven instead of 31, 14 % less time on the proofs both made, mean gap
+        6.5 % instead of 7.4 % on the rest (pr144-gen3-50's root LP: 4 419 instead of
+        7 054 with 3 000 arcs dropped instead of none).
+    binding_cuts
+        Of the root LP's cuts give SCIP only those binding at its optimum (nonzero dual):
+        the root bound is the same, SCIP's LP smaller (pr107-gen3-50: 136 rows of 721,
+        each of hundreds of arcs), and SCIP separates again what a node's LP needs. On the
+        54 OPLib instances below 200 nodes that took 8 s or more, 60 s, side by side: as
+        many proven (32), 8 % less time on the proofs both made, mean gap 7.3 % instead
+        of 7.8 % on the rest.
     conflicts
         Separate the cliques of locations no tour within the budget visits together
         (:mod:`cachetraj.solvers.conflicts`), in the root LP and in SCIP.
@@ -1053,6 +1066,7 @@ verbose, progress
             separate_until=min(now + share, deadline),
             deadline=min(now + 2 * share, deadline),
             conflicts=conflict,
+            binding_only=binding_cuts,
         )
         stats.update({f"root_{key}": value for key, value in fixing.stats.items()})
         stats["root_lp_bound"] = fixing.bound

@@ -36,10 +36,6 @@ from cachetraj.solvers.fractional import fractional_subtours
 
 #: Most arcs priced in per round (beyond one per location).
 _PRICED_PER_ROUND = 200
-#: Separation stops once :data:`_STALL_ROUNDS` rounds lowered the bound by less than
-#: :data:`_STALL_GAIN` of it (the pricing then finishes the LP with the cuts it has).
-_STALL_ROUNDS = 10
-_STALL_GAIN = 1e-3
 #: Reduced costs below minus this count as negative (HiGHS's dual feasibility tolerance).
 _DUAL_TOL = 1e-7
 
@@ -55,7 +51,9 @@ class RootFixing:
     keep_visits
         Mask over the locations: those such a tour may visit.
     cuts
-        Subtour cuts ``(S, k)`` of the LP (valid for every tour).
+        Subtour cuts ``(S, k)`` of the LP (valid for every tour): with ``binding_only``
+        those whose dual is not zero at the last LP solved to optimality, and the cuts
+        added after it (:meth:`_RootLP.binding_cuts`).
     bound
         A bound on every tour: the LP bound over every arc if the pricing finished, else the
         least Lagrangian bound of its rounds (module docstring); ``None`` if no round was
@@ -97,6 +95,7 @@ class _RootLP:
         self.cut_rows: list[int] = []  # each subtour cut's row (clique rows come between)
         self.cuts: list[tuple[set[int], int]] = []
         self.cliques: list[list[int]] = []
+        self.cut_duals: np.ndarray | None = None  # of the cuts at the last optimal solve
         self.highs = highspy.Highs()
         self.highs.setOptionValue("output_flag", False)
         # presolve on every re-solve cost 15 times the solve on pr264-gen2-50
@@ -216,7 +215,24 @@ class _RootLP:
         """Solve until ``deadline`` (``time.perf_counter()``); whether HiGHS found the optimum."""
         self.highs.setOptionValue("time_limit", max(1e-3, deadline - time.perf_counter()))
         self.highs.run()
-        return self.highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        optimal = self.highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        if optimal:
+            row_dual = np.asarray(self.highs.getSolution().row_dual)
+            self.cut_duals = row_dual[np.asarray(self.cut_rows, dtype=np.int64)]
+        return optimal
+
+    def binding_cuts(self) -> list[tuple[set[int], int]]:
+        """The cuts whose dual is not zero at the last optimal solve, and those added after
+        it (every cut if no solve was optimal).
+
+        The others can be dropped without changing that LP's optimum (its duals stay
+        feasible); the cut of a later point is found again by the separation that needs it.
+        """
+        if self.cut_duals is None:
+            return list(self.cuts)
+        solved = len(self.cut_duals)
+        binding = np.abs(self.cut_duals) > _DUAL_TOL
+        return [cut for c, cut in enumerate(self.cuts) if c >= solved or binding[c]]
 
     def point(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The LP's arcs (positions), their values and the visit values."""
@@ -255,6 +271,7 @@ def root_fixing(
     separate_until: float = np.inf,
     deadline: float = np.inf,
     conflicts: np.ndarray | None = None,
+    binding_only: bool = True,
 ) -> RootFixing:
     """Solve the root LP over ``arcs`` by pricing and drop what no better tour can use.
 
@@ -280,6 +297,8 @@ def root_fixing(
     conflicts
         :func:`~cachetraj.solvers.conflicts.conflict_matrix`: its violated cliques are
         separated once no subtour cut is (``None``: none).
+    binding_only
+        Return only the cuts binding at the last optimal LP (:attr:`RootFixing.cuts`).
 
     Returns
     -------
@@ -291,13 +310,13 @@ def root_fixing(
     lp = _RootLP(instance, tails, heads, np.asarray(visit_ub, dtype=bool))
     lp.add_arcs(_first_arcs(instance, tails, heads, start_tour, neighbours))
     stats = {"rounds": 0, "priced": 0}
-    converged, values, cut = False, [], True
+    converged = False
     best = None  # the least Lagrangian bound so far and its reduced costs
     while time.perf_counter() < deadline and lp.solve(deadline):
         stats["rounds"] += 1
-        if cut:  # the bounds after cuts alone (pricing raises the bound)
-            values.append(lp.value())
-        separating = time.perf_counter() < separate_until and not _stalled(values)
+        # no stop on a stalling bound: on pr144-gen3-50 it stalled for ten rounds at 7 054,
+        # and 430 rounds more brought it to 4 419 (SCIP's root, 54 s: 4 413)
+        separating = time.perf_counter() < separate_until
         found = _separate(lp, tolerance) if separating else []
         if found:
             lp.add_cuts(found)
@@ -305,7 +324,6 @@ def root_fixing(
             cliques = violated_cliques(lp.point()[2], conflicts, tolerance=tolerance)
             lp.add_cliques(cliques)
             found = cliques
-        cut = bool(found)
         if found:
             continue
         arc_costs, visit_costs = lp.reduced_costs()
@@ -327,16 +345,18 @@ def root_fixing(
         keep_arcs, keep_visits = _survivors(
             instance, lp, bound, arc_costs, visit_costs, start_tour, keep_visits
         )
+    cuts = lp.binding_cuts() if binding_only else list(lp.cuts)
     stats.update(
         converged=converged,
         cuts=len(lp.cuts),
+        cuts_kept=len(cuts),
         cliques=len(lp.cliques),
         lp_arcs=int((lp.in_lp >= 0).sum()),
         arcs_dropped=int((~keep_arcs).sum()),
         visits_dropped=int((np.asarray(visit_ub, dtype=bool) & ~keep_visits).sum()),
         seconds=time.perf_counter() - began,
     )
-    return RootFixing(keep_arcs, keep_visits, lp.cuts, bound, stats)
+    return RootFixing(keep_arcs, keep_visits, cuts, bound, stats)
 
 
 def _separate(lp: _RootLP, tolerance: float) -> list[tuple[set[int], int]]:
@@ -344,14 +364,6 @@ def _separate(lp: _RootLP, tolerance: float) -> list[tuple[set[int], int]]:
     columns, x, y = lp.point()
     tails, heads = lp.tails[columns], lp.heads[columns]
     return fractional_subtours(tails, heads, x, y, lp.s, lp.e, tolerance=tolerance)
-
-
-def _stalled(values: list[float]) -> bool:
-    """Whether the LP bound fell by less than :data:`_STALL_GAIN` (relative) over the last
-    :data:`_STALL_ROUNDS` rounds (cuts added later are not worth their rounds)."""
-    if len(values) <= _STALL_ROUNDS:
-        return False
-    return values[-_STALL_ROUNDS - 1] - values[-1] < _STALL_GAIN * max(1.0, abs(values[-1]))
 
 
 def _first_arcs(instance, tails, heads, start_tour, neighbours) -> np.ndarray:
