@@ -38,6 +38,12 @@ from cachetraj.solvers.fractional import fractional_subtours
 _PRICED_PER_ROUND = 200
 #: Reduced costs below minus this count as negative (HiGHS's dual feasibility tolerance).
 _DUAL_TOL = 1e-7
+#: Simplex iterations per row and column of the LP before a re-solve counts as stalled: on
+#: pr107-gen2-50's LP of 613 rows and 1 270 columns after a pricing round HiGHS ran 324 023
+#: iterations from the last basis (17.5 s, then the deadline), where the re-solves of the
+#: other instances measured needed 3 300 at most; from no basis it converged (12 s in all).
+_ITERATIONS_PER_LINE = 20
+_NO_ITERATION_LIMIT = 2**31 - 1
 
 
 @dataclass
@@ -212,10 +218,21 @@ class _RootLP:
         )
 
     def solve(self, deadline: float) -> bool:
-        """Solve until ``deadline`` (``time.perf_counter()``); whether HiGHS found the optimum."""
-        self.highs.setOptionValue("time_limit", max(1e-3, deadline - time.perf_counter()))
-        self.highs.run()
-        optimal = self.highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        """Solve until ``deadline`` (``time.perf_counter()``); whether HiGHS found the optimum.
+
+        A re-solve past :data:`_ITERATIONS_PER_LINE` iterations per row and column has
+        stalled on the basis it started from: it starts again without one.
+        """
+        highs = self.highs
+        lines = highs.getNumRow() + highs.getNumCol()
+        for limit in (_ITERATIONS_PER_LINE * lines, _NO_ITERATION_LIMIT):
+            highs.setOptionValue("simplex_iteration_limit", limit)
+            highs.setOptionValue("time_limit", max(1e-3, deadline - time.perf_counter()))
+            highs.run()
+            if highs.getModelStatus() != highspy.HighsModelStatus.kIterationLimit:
+                break
+            highs.clearSolver()
+        optimal = highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
         if optimal:
             row_dual = np.asarray(self.highs.getSolution().row_dual)
             self.cut_duals = row_dual[np.asarray(self.cut_rows, dtype=np.int64)]
