@@ -368,6 +368,26 @@ def test_root_fixing_binding_cuts_keep_the_root_bound(seed, n, budget):
     assert root_lp(instance, binding.cuts)[0].value() == pytest.approx(full, rel=1e-7, abs=1e-7)
 
 
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 10**6), n=st.integers(10, 20), budget=st.floats(2.0, 5.0))
+def test_root_lp_stalled_resolves_start_again_and_reach_the_optimum(seed, n, budget):
+    # with no iteration allowed from the last basis every re-solve counts as stalled and
+    # starts without one: the pricing still ends at the optimum of the LP with its cuts
+    import cachetraj.solvers.root_fixing as fixing
+
+    instance = paper_instance(n, budget, seed=seed)
+    start_tour = heuristic_start(instance, time_limit=0.05)
+    if start_tour is None:
+        return
+    arcs = list(build_utd_model(instance).A)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(fixing, "_ITERATIONS_PER_LINE", 0)
+        stalled = root_fixing(instance, arcs, reachable(instance), start_tour, binding_only=False)
+    assert stalled.stats["converged"]
+    full = root_lp(instance, stalled.cuts)[0].value()
+    assert stalled.bound == pytest.approx(full, rel=1e-7, abs=1e-7)
+
+
 @settings(max_examples=15, deadline=None)
 @given(
     seed=st.integers(0, 10**6),
