@@ -349,18 +349,26 @@ def test_root_fixing_keeps_every_better_tour(instance):
     assert fixing.bound is None or fixing.bound >= best.score - 1e-6
 
 
+def fixing_from_start(instance: Instance, **options):
+    """:func:`root_fixing` over every arc of ``instance`` from a heuristic start tour
+    (``None`` without one)."""
+    start_tour = heuristic_start(instance, time_limit=0.05)
+    if start_tour is None:
+        return None
+    arcs = list(build_utd_model(instance).A)
+    return root_fixing(instance, arcs, reachable(instance), start_tour, **options)
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10**6), n=st.integers(10, 25), budget=st.floats(2.0, 6.0))
 def test_root_fixing_binding_cuts_keep_the_root_bound(seed, n, budget):
     # the cuts given to SCIP are the LP's binding ones, a subset of all, and the LP over
     # every arc with only them has the optimum of the LP with all of them
     instance = paper_instance(n, budget, seed=seed)
-    start_tour = heuristic_start(instance, time_limit=0.05)
-    if start_tour is None:
+    every = fixing_from_start(instance, binding_only=False)
+    if every is None:
         return
-    arcs = list(build_utd_model(instance).A)
-    every = root_fixing(instance, arcs, reachable(instance), start_tour, binding_only=False)
-    binding = root_fixing(instance, arcs, reachable(instance), start_tour)
+    binding = fixing_from_start(instance)
     assert every.stats["converged"] and binding.stats["converged"]
     assert all(cut in every.cuts for cut in binding.cuts)
     assert binding.stats["cuts_kept"] == len(binding.cuts) <= binding.stats["cuts"]
@@ -376,13 +384,11 @@ def test_root_lp_stalled_resolves_start_again_and_reach_the_optimum(seed, n, bud
     import cachetraj.solvers.root_fixing as fixing
 
     instance = paper_instance(n, budget, seed=seed)
-    start_tour = heuristic_start(instance, time_limit=0.05)
-    if start_tour is None:
-        return
-    arcs = list(build_utd_model(instance).A)
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(fixing, "_ITERATIONS_PER_LINE", 0)
-        stalled = root_fixing(instance, arcs, reachable(instance), start_tour, binding_only=False)
+        stalled = fixing_from_start(instance, binding_only=False)
+    if stalled is None:
+        return
     assert stalled.stats["converged"]
     full = root_lp(instance, stalled.cuts)[0].value()
     assert stalled.bound == pytest.approx(full, rel=1e-7, abs=1e-7)
