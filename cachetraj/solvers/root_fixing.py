@@ -234,7 +234,7 @@ class _RootLP:
             highs.clearSolver()
         optimal = highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
         if optimal:
-            row_dual = np.asarray(self.highs.getSolution().row_dual)
+            row_dual = np.asarray(highs.getSolution().row_dual)
             self.cut_duals = row_dual[np.asarray(self.cut_rows, dtype=np.int64)]
         return optimal
 
