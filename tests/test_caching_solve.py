@@ -78,9 +78,10 @@ def checked(instance: Instance, catalogue: Catalogue, result) -> float:
     rewards=st.sampled_from(["location", "pairs"]),
     warm_start=st.booleans(),
     dominance=st.booleans(),
+    leave_start=st.booleans(),
 )
 def test_exact_equals_brute_force(
-    seed, optional, files, closed, integral, rewards, warm_start, dominance
+    seed, optional, files, closed, integral, rewards, warm_start, dominance, leave_start
 ):
     instance, catalogue = random_problem(seed, optional, files, closed=closed, integral=integral)
     expected = brute_force_optimum(instance, catalogue)
@@ -92,6 +93,7 @@ def test_exact_equals_brute_force(
         rewards=rewards,
         warm_start=warm_start,
         dominance=dominance,
+        leave_start=leave_start,
     )
     if expected is None:
         assert result.status == "infeasible"
@@ -243,6 +245,20 @@ def test_path_over_budget_directly_but_not_through_a_detour():
         result = solve_caching(instance, catalogue, engine=engine)
         assert result.status == "optimal" and result.tour == (0, 1, 2)
         assert checked(instance, catalogue, result) == pytest.approx(1.5)
+
+
+def test_leave_start_only_where_a_round_trip_fits(medium):
+    instance, catalogue = medium
+    model = build_caching_model(instance, catalogue, leave_start=True)
+    assert not model.start_once.active
+    assert model.start_leaves.equality
+    assert not hasattr(build_caching_model(instance, catalogue), "start_leaves")
+    nearest = np.sort(instance.times[0] + instance.times[:, 0])[1]
+    short = instance.with_budget(0.99 * nearest)  # every location: farther than there and back
+    shut = build_caching_model(short, catalogue, leave_start=True)
+    assert shut.start_once.active and not hasattr(shut, "start_leaves")
+    timed = catalogue.with_rate(1.0)  # delivery time may make staying home the best plan
+    assert not hasattr(build_caching_model(instance, timed, leave_start=True), "start_leaves")
 
 
 def test_model_is_built_on_utd(medium):

@@ -74,6 +74,7 @@ def solve_exact(
     start_tour_method: str | None = None,
     rewards: str = "location",
     dominance: bool = False,
+    leave_start: bool = True,
     log: bool = False,
 ) -> Result:
     """Optimal tour and cache of the joint model (see the module docstring).
@@ -102,6 +103,9 @@ def solve_exact(
     dominance
         Reduce the location form by dominance between files
         (:mod:`cachetraj.caching.dominance`).
+    leave_start
+        The tour leaves its start where that is valid
+        (:func:`~cachetraj.caching.model.build_caching_model`'s ``leave_start``).
     log
         Print the solver's log (and, for ``highs-loop``, a line per round).
 
@@ -147,7 +151,9 @@ def solve_exact(
                 tour_time_limit=0.1,
             )
         incumbent.offer([instance.index(location) for location in start.tour])
-    model = build_caching_model(instance, catalogue, rewards=rewards, dominance=dominance)
+    model = build_caching_model(
+        instance, catalogue, rewards=rewards, dominance=dominance, leave_start=leave_start
+    )
     stats = {
         "build_s": time.perf_counter() - began,
         "start_reward": incumbent.value,

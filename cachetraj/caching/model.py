@@ -67,6 +67,7 @@ def build_caching_model(
     rewards: Literal["location", "pairs"] = "location",
     dominance: bool = False,
     formulation: str = "lazy",
+    leave_start: bool = False,
 ) -> pyo.ConcreteModel:
     """Build the joint model of ``instance`` and ``catalogue`` (see the module docstring).
 
@@ -86,6 +87,16 @@ def build_caching_model(
         :func:`~cachetraj.models.build_utd_model`: ``"lazy"`` (the default; cuts added by an
         engine, so a plain ``SolverFactory`` solve is only a bound) or ``"flow"`` (complete:
         any MILP solver solves the model as it is).
+    leave_start
+        On a closed tour with a location its flights can reach, and without delivery time,
+        make ``start_once`` an equality (``start_leaves``): the tour leaves its start. Valid
+        there (rewards are not negative, so going out to that location and back is as good
+        as staying) and stronger: with the start left by ``a < 1`` the LP visits a fraction
+        ``a`` of a tour ``1 / a`` times as long and caches ``1 / a`` times as many files at
+        ``a`` each (the cache row is not scaled with the tour). On the 50 x 20 point of
+        :mod:`cachetraj.caching` benchmarks with half the catalogue, a third of the
+        locations within the budget and locality 1 (seed 2), the pair form's root LP bound
+        86.3 -> 84.7 (optimum 66.5). Off by default: a fleet's UAVs may rightly stay home.
 
     Returns
     -------
@@ -128,8 +139,22 @@ def build_caching_model(
         _pair_rewards(m, catalogue, rows, cols, weights)
     if catalogue.has_delivery:
         _delivery(m, catalogue, rows, cols)
+    elif leave_start and _round_trip(m):
+        m.start_once.deactivate()
+        leave = sum(m.x[m.start, j] for j in m.arcs_out[m.start])
+        m.start_leaves = pyo.Constraint(expr=leave == 1)
     m.objective.deactivate()
     return m
+
+
+def _round_trip(m) -> bool:
+    """Whether the model's closed tour can fly out to one location and back within its
+    budget row (so that a tour leaving the start is always as good as the empty one)."""
+    if not m.instance.closed:
+        return False
+    s, limit = m.start, m.instance.budget + MODEL_SLACK
+    arcs = set(m.A)
+    return any((j, s) in arcs and m.d[s, j] + m.d[j, s] <= limit for j in m.arcs_out[s])
 
 
 def _location_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:
