@@ -65,6 +65,33 @@ def budget_for(n: int, seed: int, fit: float) -> float:
     return high
 
 
+def grid_problem(n: int, files: int, capacity: float, fit: float, locality: float, seed: int):
+    """The instance, its Zipf catalogue and the budget of one grid point."""
+    budget = budget_for(n, seed, fit)
+    instance = paper_instance(n, budget, seed=seed)
+    catalogue = zipf_catalogue(
+        instance,
+        files=files,
+        exponent=0.8,
+        locality=locality,
+        capacity_fraction=capacity,
+        seed=seed,
+    )
+    return instance, catalogue, budget
+
+
+def point_row(n: int, files: int, capacity: float, fit: float, locality: float, seed: int):
+    """The CSV columns that name a grid point."""
+    return {
+        "n": n,
+        "files": files,
+        "capacity": capacity,
+        "fit": round(fit, 4),
+        "locality": locality,
+        "seed": seed,
+    }
+
+
 def run_one(
     n: int,
     files: int,
@@ -79,25 +106,8 @@ def run_one(
     cli: bool,
     known: dict | None = None,
 ) -> dict:
-    budget = budget_for(n, seed, fit)
-    instance = paper_instance(n, budget, seed=seed)
-    catalogue = zipf_catalogue(
-        instance,
-        files=files,
-        exponent=0.8,
-        locality=locality,
-        capacity_fraction=capacity,
-        seed=seed,
-    )
-    row = {
-        "n": n,
-        "files": files,
-        "capacity": capacity,
-        "fit": round(fit, 4),
-        "locality": locality,
-        "seed": seed,
-        "budget_min": round(budget, 3),
-    }
+    instance, catalogue, budget = grid_problem(n, files, capacity, fit, locality, seed)
+    row = point_row(n, files, capacity, fit, locality, seed) | {"budget_min": round(budget, 3)}
     results = {}
     for form in forms:
         results[form] = solve_caching(

@@ -35,10 +35,9 @@ from pathlib import Path
 import highspy
 import numpy as np
 import pandas as pd
-from bench_caching import budget_for
+from bench_caching import grid_problem, point_row
 
-from cachetraj import paper_instance
-from cachetraj.caching import build_caching_model, solve_caching, zipf_catalogue
+from cachetraj.caching import build_caching_model, solve_caching
 from cachetraj.heuristics.ils import warm_up
 from cachetraj.models.utd import MODEL_SLACK
 from cachetraj.solvers.fractional import fractional_subtours
@@ -176,28 +175,11 @@ class JointLP:
 
 
 def run_point(n, files, capacity, fit, locality, seed, relaxations, heuristic_time) -> dict:
-    budget = budget_for(n, seed, fit)
-    instance = paper_instance(n, budget, seed=seed)
-    catalogue = zipf_catalogue(
-        instance,
-        files=files,
-        exponent=0.8,
-        locality=locality,
-        capacity_fraction=capacity,
-        seed=seed,
-    )
+    instance, catalogue, _ = grid_problem(n, files, capacity, fit, locality, seed)
     best = solve_caching(
         instance, catalogue, method="joint", time_limit=heuristic_time, seed=seed
     ).score
-    row = {
-        "n": n,
-        "files": files,
-        "capacity": capacity,
-        "fit": round(fit, 4),
-        "locality": locality,
-        "seed": seed,
-        "joint": round(best, 4),
-    }
+    row = point_row(n, files, capacity, fit, locality, seed) | {"joint": round(best, 4)}
     # the start may be left by less than one, as without leave_start (the may-stay row)
     model = build_caching_model(instance, catalogue, rewards="pairs", leave_start=False)
     for relaxation in relaxations:
