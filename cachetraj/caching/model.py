@@ -93,10 +93,11 @@ def build_caching_model(
         there (rewards are not negative, so going out to that location and back is as good
         as staying) and stronger: with the start left by ``a < 1`` the LP visits a fraction
         ``a`` of a tour ``1 / a`` times as long and caches ``1 / a`` times as many files at
-        ``a`` each (the cache row is not scaled with the tour). On the 50 x 20 point of
-        :mod:`cachetraj.caching` benchmarks with half the catalogue, a third of the
-        locations within the budget and locality 1 (seed 2), the pair form's root LP bound
-        86.3 -> 84.7 (optimum 66.5). Off by default: a fleet's UAVs may rightly stay home.
+        ``a`` each (the cache row is not scaled with the tour). On the caching grid's point
+        of 50 locations x 20 files, half the catalogue, a third of the locations within the
+        budget and locality 1 (seed 2; ``benchmarks/bench_caching_bounds.py``'s LP), the
+        pair form's root LP bound 86.3 -> 84.7 (optimum 66.5). Off by default: a fleet's
+        UAVs may rightly stay home.
 
     Returns
     -------
