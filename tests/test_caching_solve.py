@@ -247,18 +247,21 @@ def test_path_over_budget_directly_but_not_through_a_detour():
         assert checked(instance, catalogue, result) == pytest.approx(1.5)
 
 
+def leaves_start(model) -> bool:
+    """Whether the model's ``start_once`` row makes the tour leave its start."""
+    row = model.start_once
+    return len(row) == 1 and row.active and row.equality and row.lower == 1
+
+
 def test_leave_start_only_where_a_round_trip_fits(medium):
     instance, catalogue = medium
-    model = build_caching_model(instance, catalogue, leave_start=True)
-    assert not model.start_once.active
-    assert model.start_leaves.equality
-    assert not hasattr(build_caching_model(instance, catalogue), "start_leaves")
+    assert leaves_start(build_caching_model(instance, catalogue, leave_start=True))
+    assert not leaves_start(build_caching_model(instance, catalogue))
     nearest = np.sort(instance.times[0] + instance.times[:, 0])[1]
     short = instance.with_budget(0.99 * nearest)  # every location: farther than there and back
-    shut = build_caching_model(short, catalogue, leave_start=True)
-    assert shut.start_once.active and not hasattr(shut, "start_leaves")
+    assert not leaves_start(build_caching_model(short, catalogue, leave_start=True))
     timed = catalogue.with_rate(1.0)  # delivery time may make staying home the best plan
-    assert not hasattr(build_caching_model(instance, timed, leave_start=True), "start_leaves")
+    assert not leaves_start(build_caching_model(instance, timed, leave_start=True))
 
 
 def test_model_is_built_on_utd(medium):

@@ -89,7 +89,7 @@ def build_caching_model(
         any MILP solver solves the model as it is).
     leave_start
         On a closed tour with a location its flights can reach, and without delivery time,
-        make ``start_once`` an equality (``start_leaves``): the tour leaves its start. Valid
+        make ``start_once`` an equality: the tour leaves its start. Valid
         there (rewards are not negative, so going out to that location and back is as good
         as staying) and stronger: with the start left by ``a < 1`` the LP visits a fraction
         ``a`` of a tour ``1 / a`` times as long and caches ``1 / a`` times as many files at
@@ -141,9 +141,7 @@ def build_caching_model(
     if catalogue.has_delivery:
         _delivery(m, catalogue, rows, cols)
     elif leave_start and _round_trip(m):
-        m.start_once.deactivate()
-        leave = sum(m.x[m.start, j] for j in m.arcs_out[m.start])
-        m.start_leaves = pyo.Constraint(expr=leave == 1)
+        m.start_once.set_value((1, m.start_once.body, 1))
     m.objective.deactivate()
     return m
 
@@ -154,8 +152,7 @@ def _round_trip(m) -> bool:
     if not m.instance.closed:
         return False
     s, limit = m.start, m.instance.budget + MODEL_SLACK
-    arcs = set(m.A)
-    return any((j, s) in arcs and m.d[s, j] + m.d[j, s] <= limit for j in m.arcs_out[s])
+    return any((j, s) in m.A and m.d[s, j] + m.d[j, s] <= limit for j in m.arcs_out[s])
 
 
 def _location_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:
