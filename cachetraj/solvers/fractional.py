@@ -12,13 +12,11 @@ and ``k``.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from cachetraj.jit import jit
 
 #: Arc values above which connected components are tried before any max-flow is run.
-_THRESHOLDS = (0.0, 0.3, 0.7)
+_THRESHOLDS = np.array([0.0, 0.3, 0.7])
 
 
 def fractional_subtours(
@@ -67,25 +65,61 @@ def fractional_subtours(
     y[[start, end]] = 0.0
     found: dict[frozenset[int], int] = {}
 
-    def report(members: np.ndarray) -> None:
-        if _violated(tails, heads, caps, members, y, tolerance):
-            inside = np.flatnonzero(members)
-            found.setdefault(frozenset(inside.tolist()), int(inside[np.argmax(y[inside])]))
+    def report(inside: np.ndarray) -> None:
+        found.setdefault(frozenset(inside.tolist()), int(inside[np.argmax(y[inside])]))
 
     # Any vertex set may be tried, since its cut value is checked exactly.
-    for threshold in _THRESHOLDS:
-        heavy = caps > threshold
-        graph = csr_matrix((np.ones(int(heavy.sum())), (tails[heavy], heads[heavy])), (n, n))
-        _, label = connected_components(graph, directed=True, connection="weak")
-        for component in set(label.tolist()) - {label[start], label[end]}:
-            members = label == component
-            if y[members].max() > tolerance:
-                report(members)
+    labels, violated = _violated_components(tails, heads, caps, y, start, end, tolerance)
+    for label, roots in zip(labels, violated, strict=True):
+        for root in np.flatnonzero(roots):
+            report(np.flatnonzero(label == root))
     if found or not max_flow:
         return [(set(members), k) for members, k in found.items()]
     for members in _min_cut_sets(n, tails, heads, caps, y, start, end, tolerance):
-        report(members)
+        if _violated(tails, heads, caps, members, y, tolerance):
+            report(np.flatnonzero(members))
     return [(set(members), k) for members, k in found.items()]
+
+
+@jit
+def _violated_components(tails, heads, caps, y, start, end, tolerance):
+    # For each threshold of _THRESHOLDS: the weak components of the arcs above it (a label
+    # per vertex: its component's root) and which roots' components avoid start and end
+    # and violate their cut, x*(delta+(S)) over all support arcs < max y*_k - tolerance.
+    # One compiled pass: three scipy graphs per call cost 1.8 ms, a quarter of SCIP's time
+    # on st70-gen4-85.
+    n = len(y)
+    labels = np.empty((len(_THRESHOLDS), n), np.int64)
+    violated = np.zeros((len(_THRESHOLDS), n), np.bool_)
+    parent = np.empty(n, np.int64)
+    for t in range(len(_THRESHOLDS)):
+        parent[:] = np.arange(n)
+        for a in range(len(tails)):
+            if caps[a] > _THRESHOLDS[t]:
+                i, j = _root(parent, tails[a]), _root(parent, heads[a])
+                parent[max(i, j)] = min(i, j)
+        for i in range(n):
+            labels[t, i] = _root(parent, i)
+        leaving = np.zeros(n)
+        most = np.zeros(n)
+        for a in range(len(tails)):
+            if labels[t, tails[a]] != labels[t, heads[a]]:
+                leaving[labels[t, tails[a]]] += caps[a]
+        for i in range(n):
+            most[labels[t, i]] = max(most[labels[t, i]], y[i])
+        for root in range(n):
+            if labels[t, root] == root and leaving[root] < most[root] - tolerance:
+                violated[t, root] = True
+        violated[t, labels[t, start]] = violated[t, labels[t, end]] = False
+    return labels, violated
+
+
+@jit
+def _root(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
 
 
 @jit
