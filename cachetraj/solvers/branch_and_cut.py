@@ -887,6 +887,10 @@ def _set_parameters(
     # time and are almost never applied next to the subtour cuts.
     scip.setIntParam("separating/gomory/freq", -1)
     scip.setIntParam("separating/aggregation/freq", -1)
+    # Rapid learning (a sub-SCIP that learns conflicts) took 16-18 % of SCIP's time on
+    # st70-gen4-85 and kroA100-gen4-95 and changed no node count (nor on the caching grid's
+    # and Chao's instances tried): rat99-gen3-50 proven in 56 s instead of open at 60 s.
+    scip.setIntParam("separating/rapidlearning/freq", -1)
     # One restart after the root: reduced-cost fixing with the start tour's value removes
     # most arcs there (90 % and more of them on the paper's and OPLib instances), and only a
     # restart takes them out of the LP; the subtour cuts found so far carry over as rows.
