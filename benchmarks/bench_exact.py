@@ -62,6 +62,7 @@ ABLATION = {
     "scip-no-conflicts": {"conflicts": False},
     "scip-no-tour-search": {"tour_search": False},
     "scip-all-root-cuts": {"binding_cuts": False},
+    "scip-may-stay-home": {"leave_start": False},
 }
 
 #: label -> options of the scip engine, for ``--configs`` (the ablation's and the new ones)

@@ -18,8 +18,10 @@ from hypothesis import strategies as st
 
 from cachetraj import Instance, check, check_result, paper_instance
 from cachetraj.heuristics.construct import heuristic_start, visit_all_tour
+from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.io import read_instance
 from cachetraj.models import build_utd_model
+from cachetraj.models.utd import round_trip_fits
 from cachetraj.paths import reachable
 from cachetraj.solvers.branch_and_cut import solve_model, solve_scip
 from cachetraj.solvers.enumerate import solve_brute_force
@@ -46,6 +48,8 @@ CONFIGS = {
     "root-fixing": {"trivial": False, "root_fixing": True},
     # no conflict cliques (root LP and SCIP)
     "no-conflicts": {"trivial": False, "conflicts": False},
+    # the closed tour may stay home in the root LP and the model
+    "may-stay-home": {"trivial": False, "leave_start": False},
 }
 
 
@@ -112,6 +116,9 @@ def test_stats_report_the_search():
     assert stats["cuts_fractional"] + stats["cuts_integer"] >= 1
     assert stats["root_bound"] is None or stats["root_bound"] >= result.score - 1e-6
     assert stats["incumbent_score"] <= result.score + 1e-9
+    assert stats["leave_start"]  # a closed tour with round trips in its budget
+    stays = solve_scip(instance, trivial=False, leave_start=False)
+    assert not stays.stats["leave_start"] and stays.score == pytest.approx(result.score)
 
 
 def test_trivial_case_visits_everything():
@@ -306,11 +313,11 @@ def test_oplib_beyond_known_optima_file(name):
         assert result.score == pytest.approx(best)
 
 
-def root_lp(instance: Instance, cuts: list) -> tuple[_RootLP, np.ndarray]:
+def root_lp(instance: Instance, cuts: list, leave: bool = False) -> tuple[_RootLP, np.ndarray]:
     model = build_utd_model(instance)
     arcs = list(model.A)
     tails, heads = np.array([i for i, _ in arcs]), np.array([j for _, j in arcs])
-    lp = _RootLP(instance, tails, heads, reachable(instance))
+    lp = _RootLP(instance, tails, heads, reachable(instance), leave)
     lp.add_arcs(np.arange(len(arcs) // 2))
     lp.add_cuts(cuts)
     lp.add_arcs(np.arange(len(arcs)))  # the later arcs join the cuts' rows as columns
@@ -318,12 +325,12 @@ def root_lp(instance: Instance, cuts: list) -> tuple[_RootLP, np.ndarray]:
     return lp, tails
 
 
-@pytest.mark.parametrize("closed", [True, False])
-def test_root_lp_reduced_costs_are_highs_duals(closed):
+@pytest.mark.parametrize(("closed", "leave"), [(True, False), (True, True), (False, False)])
+def test_root_lp_reduced_costs_are_highs_duals(closed, leave):
     instance = paper_instance(12, 3.0, seed=1)
     if not closed:
         instance = Instance.from_matrix(instance.times, instance.scores, budget=3.0, end=5)
-    lp, _ = root_lp(instance, [({1, 2, 3}, 2), ({4, 6}, 6)])
+    lp, _ = root_lp(instance, [({1, 2, 3}, 2), ({4, 6}, 6)], leave)
     arc_costs, visit_costs = lp.reduced_costs()
     duals = np.asarray(lp.highs.getSolution().col_dual)
     assert arc_costs == pytest.approx(duals[lp.in_lp], abs=1e-7)
@@ -331,16 +338,18 @@ def test_root_lp_reduced_costs_are_highs_duals(closed):
 
 
 @settings(max_examples=60, deadline=None)
-@given(instance=tiny_instances(max_n=9))
-def test_root_fixing_keeps_every_better_tour(instance):
-    # the optimum either is the start tour's value or uses only arcs and visits kept
+@given(instance=tiny_instances(max_n=9), leave=st.booleans())
+def test_root_fixing_keeps_every_better_tour(instance, leave):
+    # the optimum either is the start tour's value or uses only arcs and visits kept; with
+    # the tour leaving its start too, where the engine asks for it (a round trip fits)
     best = solve_brute_force(instance)
     start_tour = heuristic_start(instance, time_limit=0.05)
     if best.status == "infeasible" or start_tour is None:
         return
     model = build_utd_model(instance)
     arcs = list(model.A)
-    fixing = root_fixing(instance, arcs, reachable(instance), start_tour)
+    leave = leave and round_trip_fits(instance, arcs, reachable(instance))
+    fixing = root_fixing(instance, arcs, reachable(instance), start_tour, leave_start=leave)
     tour = [instance.index(location) for location in best.tour]
     if best.score > instance.tour_score(start_tour) + 1e-9:
         kept = {arc for arc, keep in zip(arcs, fixing.keep_arcs, strict=True) if keep}
@@ -350,9 +359,9 @@ def test_root_fixing_keeps_every_better_tour(instance):
 
 
 def fixing_from_start(instance: Instance, **options):
-    """:func:`root_fixing` over every arc of ``instance`` from a heuristic start tour
-    (``None`` without one)."""
-    start_tour = heuristic_start(instance, time_limit=0.05)
+    """:func:`root_fixing` over every arc of ``instance`` from the greedy tour (``None``
+    without one): the same start on every call, as the time-limited heuristic's is not."""
+    start_tour = greedy_tour(instance)
     if start_tour is None:
         return None
     arcs = list(build_utd_model(instance).A)

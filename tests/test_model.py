@@ -7,7 +7,7 @@ import pytest
 from pyomo.opt import TerminationCondition
 
 from cachetraj import Instance, add_subtour_cut, build_utd_model, solve
-from cachetraj.models.utd import model_arcs, tour_from_values
+from cachetraj.models.utd import model_arcs, require_departure, tour_from_values
 from cachetraj.paths import reachable
 from cachetraj.solvers.separation import integer_subtours
 
@@ -106,6 +106,27 @@ def test_nothing_in_reach(empty_budget):
     model = build_utd_model(empty_budget)
     assert len(model.A) == 0
     assert tour_from_values(model, {}) == [0, 0]
+
+
+def departs(model) -> bool:
+    row = model.start_once
+    return len(row) == 1 and row.equality and row.lower == 1 and row.upper == 1
+
+
+def test_require_departure_only_where_a_round_trip_fits(tiny_closed, tiny_path, empty_budget):
+    model = build_utd_model(tiny_closed)
+    assert not departs(model)  # the builder allows the empty tour
+    assert require_departure(model) and departs(model)
+    assert appsi_highs().solve(model).solver.termination_condition == TerminationCondition.optimal
+    for instance in (tiny_path, empty_budget):  # a path always leaves; nowhere to go and back
+        model = build_utd_model(instance)
+        assert not require_departure(model)
+        assert departs(model) == (instance is tiny_path)
+    model = build_utd_model(tiny_closed)
+    for i in model.N:  # no location left to visit: staying home is the only tour
+        if i != model.start:
+            model.y[i].fix(0)
+    assert not require_departure(model) and not departs(model)
 
 
 def test_path_out_of_budget_is_an_infeasible_model():

@@ -54,7 +54,7 @@ from cachetraj.caching.knapsack import best_cache
 from cachetraj.errors import InputError
 from cachetraj.instance import Instance
 from cachetraj.models import build_utd_model
-from cachetraj.models.utd import MODEL_SLACK
+from cachetraj.models.utd import MODEL_SLACK, require_departure
 
 #: Reward linearisations of :func:`build_caching_model`.
 REWARD_FORMS = ("location", "pairs")
@@ -140,19 +140,10 @@ def build_caching_model(
         _pair_rewards(m, catalogue, rows, cols, weights)
     if catalogue.has_delivery:
         _delivery(m, catalogue, rows, cols)
-    elif leave_start and _round_trip(m):
-        m.start_once.set_value((1, m.start_once.body, 1))
+    elif leave_start:
+        require_departure(m)
     m.objective.deactivate()
     return m
-
-
-def _round_trip(m) -> bool:
-    """Whether the model's closed tour can fly out to one location and back within its
-    budget row (so that a tour leaving the start is always as good as the empty one)."""
-    if not m.instance.closed:
-        return False
-    s, limit = m.start, m.instance.budget + MODEL_SLACK
-    return any((j, s) in m.A and m.d[s, j] + m.d[j, s] <= limit for j in m.arcs_out[s])
 
 
 def _location_rewards(m, catalogue: Catalogue, rows, cols, weights) -> None:

@@ -323,6 +323,39 @@ def build_utd_model(
     return m
 
 
+def round_trip_fits(
+    instance: Instance, arcs: Collection[tuple[int, int]], visits: np.ndarray
+) -> bool:
+    """Whether a closed tour of ``instance`` can fly from its start straight out to one
+    location of ``visits`` (a mask) and back over ``arcs`` within the model's budget row.
+
+    Then a tour that leaves its start is as good as the empty one (scores are not
+    negative), so requiring it to leave keeps an optimal tour.
+    """
+    if not instance.closed:
+        return False
+    s, limit, times = instance.start, instance.budget + MODEL_SLACK, instance.times
+    arcs = set(arcs)
+    return any(
+        i == s and visits[j] and (j, s) in arcs and times[s, j] + times[j, s] <= limit
+        for i, j in arcs
+    )
+
+
+def require_departure(m: pyo.ConcreteModel) -> bool:
+    """Make the UTD-structured model's ``start_once`` an equality (its closed tour leaves the
+    start) where :func:`round_trip_fits` in it; whether it did.
+
+    Stronger, not only smaller: with the start left by ``a < 1`` the LP may visit a fraction
+    ``a`` of a tour ``1 / a`` times as long. Not for a fleet, whose UAVs may rightly stay home.
+    """
+    open_visits = np.array([not (m.y[i].fixed and m.y[i].value == 0) for i in m.N])
+    if not round_trip_fits(m.instance, m.A, open_visits):
+        return False
+    m.start_once.set_value((1, m.start_once.body, 1))
+    return True
+
+
 def _add_flow(m: pyo.ConcreteModel, ok: np.ndarray) -> None:
     """Single-commodity flow rows (see the module docstring): complete subtour elimination."""
     s = m.start

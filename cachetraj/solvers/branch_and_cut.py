@@ -54,6 +54,8 @@ from cachetraj.models.utd import (
     check_model_size,
     check_utd_model,
     model_arcs,
+    require_departure,
+    round_trip_fits,
     tour_from_values,
 )
 from cachetraj.paths import reachable
@@ -956,6 +958,7 @@ def solve_scip(
     binding_cuts: bool = True,
     conflicts: bool = True,
     tour_search: bool = True,
+    leave_start: bool = True,
     verbose: bool = False,
     progress: str | None = METHOD,
 ) -> Result:
@@ -1011,6 +1014,13 @@ verbose, progress
         call included, so that a solve shorter than ten calls makes none). Not under a
         :func:`~cachetraj.heuristics.ils.work_limit`, whose solves must not depend on
         the clock.
+    leave_start
+        A closed tour leaves its start where it can fly out to a location and back
+        (:func:`~cachetraj.models.utd.require_departure`, in the root LP and the model):
+        valid there, as scores are not negative, and stronger, since a start left by
+        ``a < 1`` lets the LP visit a fraction ``a`` of a tour ``1 / a`` times as long
+        (gr137-gen3-50's root LP: 98 locations at 0.78 each; bound 4 265 -> 4 222, optimum
+        3 954).
 
     Returns
     -------
@@ -1048,6 +1058,8 @@ verbose, progress
         if start_tour is not None:
             stats["incumbent_score"] = instance.tour_score(start_tour)
     arcs, visit_ub, cuts = model_arcs(instance), reachable(instance), []
+    leave_start = leave_start and round_trip_fits(instance, arcs, visit_ub)
+    stats["leave_start"] = leave_start
     conflict = None
     if conflicts and not out_of_time():
         conflict = conflict_matrix(instance, visit_ub)
@@ -1071,6 +1083,7 @@ verbose, progress
             deadline=min(now + 2 * share, deadline),
             conflicts=conflict,
             binding_only=binding_cuts,
+            leave_start=leave_start,
         )
         stats.update({f"root_{key}": value for key, value in fixing.stats.items()})
         stats["root_lp_bound"] = fixing.bound
@@ -1104,6 +1117,7 @@ verbose, progress
             visits_first=visits_first,
             cuts=cuts,
             conflicts=conflict,
+            leave_start=leave_start,
             tour_search=_tour_search(instance, time_limit, seed) if tour_search else None,
             verbose=verbose,
             progress=progress,
@@ -1164,15 +1178,19 @@ def _search(
     *,
     deadline: float,
     conflicts: np.ndarray | None,
+    leave_start: bool,
     **options: Any,
 ) -> EngineOutcome:
     """:func:`solve_model` until ``deadline`` (``time.perf_counter()``, ``inf``: none) on the
     UTD model with only ``arcs`` and the visits outside ``visit_ub`` fixed at 0, separating
-    the cliques of ``conflicts`` (``None``: none). The model is freed on return, within the
-    time limit (0.3 s for pr264-gen2-50's full model), not after the clock has stopped."""
+    the cliques of ``conflicts`` (``None``: none), its tour leaving the start with
+    ``leave_start`` where a round trip is left in it. The model is freed on return, within
+    the time limit (0.3 s for pr264-gen2-50's full model), not after the clock has stopped."""
     model = build_utd_model(instance, arcs=arcs)
     for i in np.flatnonzero(reachable(instance) & ~visit_ub).tolist():
         model.y[i].fix(0)
+    if leave_start:
+        require_departure(model)
     separators = []
     if conflicts is not None:
         separators.append(ConflictCliques(model, conflicts, tolerance=options["tolerance"]))

@@ -88,8 +88,10 @@ class RootFixing:
 class _RootLP:
     """The UTD LP relaxation in HiGHS: visit columns ``0 .. n-1``, then the arcs added."""
 
-    def __init__(self, instance: Instance, tails: np.ndarray, heads: np.ndarray, visit_ub):
-        self.instance = instance
+    def __init__(
+        self, instance: Instance, tails: np.ndarray, heads: np.ndarray, visit_ub, leave: bool
+    ):
+        self.instance, self.leave = instance, leave
         self.s, self.e, self.n = instance.start, instance.end, instance.n
         self.tails, self.heads = tails, heads
         # the budget row in units of the budget (HiGHS lost its way on pr264-gen2-50 with
@@ -115,7 +117,7 @@ class _RootLP:
         s, e, n, closed = self.s, self.e, self.n, self.instance.closed
         lower, upper = np.zeros(2 * n + 3), np.zeros(2 * n + 3)
         self.start_row, self.end_row, self.budget_row = 2 * n, 2 * n + 1, 2 * n + 2
-        lower[self.start_row] = -np.inf if closed else 1.0
+        lower[self.start_row] = -np.inf if closed and not self.leave else 1.0
         upper[self.start_row] = 1.0
         lower[self.end_row] = upper[self.end_row] = 0.0 if closed else 1.0  # balance or end
         lower[self.budget_row] = -np.inf
@@ -289,6 +291,7 @@ def root_fixing(
     deadline: float = np.inf,
     conflicts: np.ndarray | None = None,
     binding_only: bool = True,
+    leave_start: bool = False,
 ) -> RootFixing:
     """Solve the root LP over ``arcs`` by pricing and drop what no better tour can use.
 
@@ -316,6 +319,10 @@ def root_fixing(
         separated once no subtour cut is (``None``: none).
     binding_only
         Return only the cuts binding at the last optimal LP (:attr:`RootFixing.cuts`).
+    leave_start
+        A closed tour leaves its start (the start row an equality; valid where
+        :func:`~cachetraj.models.utd.round_trip_fits`). The bound then holds for the tours
+        that leave, and so for all (the empty tour scores 0).
 
     Returns
     -------
@@ -324,7 +331,7 @@ def root_fixing(
     began = time.perf_counter()
     tails = np.array([i for i, _ in arcs], dtype=np.int64)
     heads = np.array([j for _, j in arcs], dtype=np.int64)
-    lp = _RootLP(instance, tails, heads, np.asarray(visit_ub, dtype=bool))
+    lp = _RootLP(instance, tails, heads, np.asarray(visit_ub, dtype=bool), leave_start)
     lp.add_arcs(_first_arcs(instance, tails, heads, start_tour, neighbours))
     stats = {"rounds": 0, "priced": 0}
     converged = False
