@@ -335,10 +335,9 @@ def round_trip_fits(
     if not instance.closed:
         return False
     s, limit, times = instance.start, instance.budget + MODEL_SLACK, instance.times
-    arcs = set(arcs)
+    back = {i for i, j in arcs if j == s}  # not a set of every arc: there may be millions
     return any(
-        i == s and visits[j] and (j, s) in arcs and times[s, j] + times[j, s] <= limit
-        for i, j in arcs
+        i == s and visits[j] and j in back and times[s, j] + times[j, s] <= limit for i, j in arcs
     )
 
 
