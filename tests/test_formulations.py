@@ -1,4 +1,4 @@
-"""The complete formulation: a plain Pyomo solver, as built, gives the true optimum."""
+"""The complete formulations: a plain Pyomo solver, as built, gives the true optimum."""
 
 from __future__ import annotations
 
@@ -45,12 +45,17 @@ def scip_optimum(model, tmp_path) -> float | None:
     return scip.getObjVal()
 
 
+#: The formulations that need no engine.
+COMPLETE = ("flow", "time")
+
+
+@pytest.mark.parametrize("formulation", COMPLETE)
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(instance=tiny_instances(max_n=6))
-def test_flow_form_equals_brute_force(instance, tmp_path_factory):
+def test_complete_form_equals_brute_force(formulation, instance, tmp_path_factory):
     expected = solve(instance, "brute-force")
-    model = build_utd_model(instance, formulation="flow")
-    optimum = scip_optimum(model, tmp_path_factory.mktemp("flow"))
+    model = build_utd_model(instance, formulation=formulation)
+    optimum = scip_optimum(model, tmp_path_factory.mktemp(formulation))
     condition = plain_solve(model)
     if expected.status == "infeasible":
         assert optimum is None and condition == "infeasible"
@@ -64,6 +69,7 @@ def test_flow_form_equals_brute_force(instance, tmp_path_factory):
     assert instance.tour_length(tour) <= instance.budget + 1e-6
 
 
+@pytest.mark.parametrize("formulation", COMPLETE)
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 2**32 - 1),
@@ -72,13 +78,13 @@ def test_flow_form_equals_brute_force(instance, tmp_path_factory):
     closed=st.booleans(),
     rewards=st.sampled_from(["location", "pairs"]),
 )
-def test_flow_caching_model_equals_brute_force(
-    seed, optional, files, closed, rewards, tmp_path_factory
+def test_complete_caching_model_equals_brute_force(
+    formulation, seed, optional, files, closed, rewards, tmp_path_factory
 ):
     instance, catalogue = random_problem(seed, optional, files, closed=closed)
     expected = brute_force_optimum(instance, catalogue)
-    model = build_caching_model(instance, catalogue, rewards=rewards, formulation="flow")
-    optimum = scip_optimum(model, tmp_path_factory.mktemp("flow"))
+    model = build_caching_model(instance, catalogue, rewards=rewards, formulation=formulation)
+    optimum = scip_optimum(model, tmp_path_factory.mktemp(formulation))
     condition = plain_solve(model)
     if expected is None:
         assert optimum is None and condition == "infeasible"

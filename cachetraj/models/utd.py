@@ -27,6 +27,20 @@ Subtour elimination comes in two formulations (``formulation=``):
     tour: any Pyomo MILP solver (``appsi_highs``, ``scip``, ...) solves this model
     correctly as it is. Weaker LP bound than the cuts (slower on large instances); the
     engines accept it too (its cuts are then redundant).
+``"time"`` (complete, strongest)
+    Arrival-time flow: ``arrival[i, j]`` is the time at which the tour reaches ``j`` by arc
+    ``(i, j)`` (0 on an unused arc). It leaves the start at 0 (``arrival[s, j] = d[s, j]
+    x[s, j]``) and grows by each hop, ``sum_j arrival[i, j] - sum_j arrival[j, i] = sum_j
+    d[i, j] x[i, j]`` at every location but the start and a path's end (rows
+    ``arrival_balance``), within the window of the arc's head, ``(to_i + d[i, j]) x[i, j] <=
+    arrival[i, j] <= (budget - back_j) x[i, j]`` (rows ``arrival_early``,
+    ``arrival_late``; ``to`` and ``back`` the shortest times from the start and to the end).
+    A cycle that avoids the start would grow for ever, so every integer solution is one
+    tour within the budget. Its LP also forbids what the budget row alone lets through, a
+    fraction of a tour longer than the budget beside a shorter one, since the long tour's
+    later arrivals miss their windows: gr137-gen3-50's root LP (every subtour cut, the
+    arcs a tour better than 3 954 may use) falls from 4 222 to 3 995, the optimum being
+    3 954. Twice the columns of ``"lazy"``; the engines separate subtour cuts on it too.
 
 Locations that fit in no tour (shortest times ``s -> i -> e`` over the budget) keep their
 ``y`` fixed at 0 and arcs that fit in no tour are not created, so the model stays exact while
@@ -220,7 +234,7 @@ def _check_arc_count(instance: Instance, count: int, prune: bool) -> None:
 
 
 #: Subtour-elimination formulations of :func:`build_utd_model`.
-FORMULATIONS = ("lazy", "flow")
+FORMULATIONS = ("lazy", "flow", "time")
 
 
 def build_utd_model(
@@ -245,7 +259,8 @@ def build_utd_model(
         Drop arcs and fix visits that no tour within the budget can use (exact).
     formulation
         ``"lazy"`` (subtour cuts added by an engine, the default) or ``"flow"``
-        (single-commodity flow, complete); see the module docstring.
+        (single-commodity flow, complete) or ``"time"`` (arrival-time flow, complete and of
+        the strongest LP bound); see the module docstring.
     arcs
         Keep only these arcs (``None``: all). The model then holds only the tours that use
         them, e.g. those a reduced-cost test left for the tours better than a known one.
@@ -256,7 +271,8 @@ def build_utd_model(
         Components: ``N`` (location indices), ``A`` (arcs), ``x``, ``y``, ``d``, ``score``,
         ``flow_out``, ``flow_in``, ``start_once``, ``budget_limit``, ``subtour_cuts``
         (empty), ``objective``; with ``formulation="flow"`` also ``flow`` and
-        ``flow_balance``. Plain attributes ``instance``, ``start``, ``end``, ``arcs_out``,
+        ``flow_balance``, with ``"time"`` ``arrival``, ``arrival_balance``, ``arrival_early``
+        and ``arrival_late``. Plain attributes ``instance``, ``start``, ``end``, ``arcs_out``,
         ``arcs_in`` describe the graph for the cut separators, ``formulation`` the form.
     """
     if formulation not in FORMULATIONS:
@@ -319,6 +335,8 @@ def build_utd_model(
     m.formulation = formulation
     if formulation == "flow":
         _add_flow(m, ok)
+    elif formulation == "time":
+        add_arrival_times(m)
     m.objective = pyo.Objective(expr=sum(m.score[i] * m.y[i] for i in m.N), sense=pyo.maximize)
     return m
 
@@ -374,6 +392,40 @@ def _add_flow(m: pyo.ConcreteModel, ok: np.ndarray) -> None:
         return _relation(inflow - outflow == m.y[i])
 
     m.flow_balance = pyo.Constraint(m.N, rule=balance_rule)
+
+
+def add_arrival_times(m: pyo.ConcreteModel) -> None:
+    """Add the arrival-time flow of the module docstring to a UTD-structured model (over its
+    arcs ``A``, times ``d`` and the budget of its instance): complete subtour elimination
+    that also ties the budget to every arc."""
+    instance, s, e = m.instance, m.start, m.end
+    to, back = detours(instance)
+    limit = instance.budget + MODEL_SLACK
+    early = {(i, j): 0.0 if i == s else float(to[i]) + m.d[i, j] for i, j in m.A}
+    late = {(i, j): max(limit - (0.0 if j == e else float(back[j])), 0.0) for i, j in m.A}
+    m.arrival = pyo.Var(m.A, bounds=lambda m, i, j: (0.0, late[i, j]))
+    m.arrival_early = pyo.Constraint(
+        m.A,
+        rule=lambda m, i, j: (
+            m.arrival[i, j] == m.d[i, j] * m.x[i, j]
+            if i == s
+            else m.arrival[i, j] >= early[i, j] * m.x[i, j]
+        ),
+    )
+    m.arrival_late = pyo.Constraint(
+        m.A,
+        rule=lambda m, i, j: (
+            pyo.Constraint.Skip if i == s else m.arrival[i, j] <= late[i, j] * m.x[i, j]
+        ),
+    )
+
+    def balance_rule(m, i):
+        if i in (s, e) or not (m.arcs_out[i] or m.arcs_in[i]):
+            return pyo.Constraint.Skip
+        leaving = sum(m.arrival[i, j] - m.d[i, j] * m.x[i, j] for j in m.arcs_out[i])
+        return _relation(leaving - sum(m.arrival[j, i] for j in m.arcs_in[i]) == 0)
+
+    m.arrival_balance = pyo.Constraint(m.N, rule=balance_rule)
 
 
 def _relation(relation):

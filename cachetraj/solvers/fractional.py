@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from cachetraj.jit import jit
+from cachetraj.solvers.maxflow import residual_network, sink_side
 
 #: Arc values above which connected components are tried before any max-flow is run.
 _THRESHOLDS = np.array([0.0, 0.3, 0.7])
@@ -141,7 +142,7 @@ def _min_cut_sets(n, tails, heads, caps, y, start, end, tolerance):
     # all hold is merged into the source: every set containing it then carries at least y of
     # it >= y of any later candidate, so no violated set for a later one contains it.
     # Returns the violated sink sides found, one row each.
-    first, arcs, to, capacity = _residual_network(n, tails, heads, caps)
+    first, arcs, to, capacity = residual_network(n, tails, heads, caps)
     merged = np.zeros(n, np.bool_)
     merged[start] = merged[end] = True
     sets = np.zeros((n, n), np.bool_)
@@ -149,78 +150,10 @@ def _min_cut_sets(n, tails, heads, caps, y, start, end, tolerance):
     for k in np.argsort(-y, kind="mergesort"):
         if y[k] <= tolerance:
             break
-        side = _sink_side(first, arcs, to, capacity, merged, k, y[k] - tolerance)
+        side = sink_side(first, arcs, to, capacity, merged, k, y[k] - tolerance)
         if side[k] and _violated(tails, heads, caps, side, y, tolerance):
             sets[count] = side
             count += 1
         else:
             merged[k] = True
     return sets[:count]
-
-
-@jit
-def _residual_network(n, tails, heads, caps):
-    # arc 2e runs tails[e] -> heads[e] with capacity caps[e], its twin 2e + 1 is the residual
-    # arc back with none; arcs[first[i] : first[i + 1]] are the arcs leaving i
-    to = np.empty(2 * len(tails), np.int64)
-    capacity = np.zeros(2 * len(tails))
-    first = np.zeros(n + 1, np.int64)
-    for e in range(len(tails)):
-        to[2 * e], to[2 * e + 1] = heads[e], tails[e]
-        capacity[2 * e] = caps[e]
-        first[tails[e] + 1] += 1
-        first[heads[e] + 1] += 1
-    first = np.cumsum(first)
-    arcs = np.empty(2 * len(tails), np.int64)
-    filled = first[:-1].copy()
-    for arc in range(2 * len(tails)):
-        tail = to[arc ^ 1]
-        arcs[filled[tail]] = arc
-        filled[tail] += 1
-    return first, arcs, to, capacity
-
-
-@jit
-def _sink_side(first, arcs, to, capacity, sources, sink, enough):
-    # the nodes the sources cannot reach once a maximum flow to sink is sent (augmenting
-    # shortest paths: flows here are at most 1 and the support graphs sparse, so a few
-    # augmentations settle each); all False once the flow reaches enough (no cut below it)
-    n = len(sources)
-    residual = capacity.copy()
-    via = np.empty(n, np.int64)
-    seen = np.empty(n, np.bool_)
-    queue = np.empty(n, np.int64)
-    flow = 0.0
-    while True:
-        via[:] = -1
-        seen[:] = sources
-        tail = 0
-        for i in range(n):
-            if sources[i]:
-                queue[tail] = i
-                tail += 1
-        head = 0
-        while head < tail and not seen[sink]:
-            i = queue[head]
-            head += 1
-            for arc in arcs[first[i] : first[i + 1]]:
-                j = to[arc]
-                if not seen[j] and residual[arc] > 1e-12:
-                    seen[j] = True
-                    via[j] = arc
-                    queue[tail] = j
-                    tail += 1
-        if not seen[sink]:
-            return ~seen
-        bottleneck, j = np.inf, sink
-        while via[j] >= 0:
-            bottleneck = min(bottleneck, residual[via[j]])
-            j = to[via[j] ^ 1]
-        j = sink
-        while via[j] >= 0:
-            residual[via[j]] -= bottleneck
-            residual[via[j] ^ 1] += bottleneck
-            j = to[via[j] ^ 1]
-        flow += bottleneck
-        if flow >= enough:
-            return np.zeros(n, np.bool_)
