@@ -70,6 +70,7 @@ CONFIGS = {
     **ABLATION,
     "scip-start-10s": {"start_time": 10.0},
     "scip-separate-depth-5": {"separation_depth": 5},
+    "scip-arrival-cuts": {"arrival_cuts": True},
 }
 
 #: size bands of the OPLib table: (label, fewest nodes, most nodes)
@@ -156,6 +157,8 @@ def oplib_rows(args) -> list[dict]:
             for row in rows
             if conflict_matrix(read_instance(args.op_dir / row["instance"])).any()
         ]
+    if args.instances:
+        rows = [row for row in rows if Path(row["instance"]).stem in args.instances]
     if args.sample is not None and args.sample < len(rows):
         picked = np.random.default_rng(args.sample_seed).choice(len(rows), args.sample, False)
         rows = [rows[k] for k in sorted(picked)]
@@ -238,6 +241,7 @@ def main() -> None:
     parser.add_argument("--min-nodes", type=int, default=0)
     parser.add_argument("--max-nodes", type=int, default=10**9)
     parser.add_argument("--sample", type=int, help="this many OPLib instances at random")
+    parser.add_argument("--instances", nargs="+", help="only these OPLib names (--oplib-all)")
     parser.add_argument("--sample-seed", type=int, default=0)
     parser.add_argument(
         "--conflicting",

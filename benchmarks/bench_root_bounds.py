@@ -67,7 +67,9 @@ class ArcLP:
             if i == s:
                 self.row(1.0 if leave or not instance.closed else 0.0, 1.0, out, 1.0)
                 if instance.closed:
-                    self.row(0.0, 0.0, np.r_[into, out], np.r_[np.ones(len(into)), -np.ones(len(out))])
+                    self.row(
+                        0.0, 0.0, np.r_[into, out], np.r_[np.ones(len(into)), -np.ones(len(out))]
+                    )
             elif i == e:
                 self.row(1.0, 1.0, into, 1.0)
             else:
@@ -103,7 +105,9 @@ def relaxation(instance, tails, heads, visits, leave, cuts, arrival: bool, secon
     converged = False
     while time.perf_counter() - began < seconds:
         value, y, x = lp.solve()
-        found = fractional_subtours(tails, heads, x, y, instance.start, instance.end, tolerance=1e-4)
+        found = fractional_subtours(
+            tails, heads, x, y, instance.start, instance.end, tolerance=1e-4
+        )
         for members, k in found:
             lp.subtour_cut(members, k)
         subtour += len(found)
@@ -165,7 +169,14 @@ def run(name: str, seconds: float) -> list[dict]:
     ]
     for arrival in (False, True):
         outcome = relaxation(
-            instance, tails, heads, visits & fixing.keep_visits, leave, fixing.cuts, arrival, seconds
+            instance,
+            tails,
+            heads,
+            visits & fixing.keep_visits,
+            leave,
+            fixing.cuts,
+            arrival,
+            seconds,
         )
         rows.append(
             {

@@ -11,10 +11,13 @@ from conftest import tiny_instances
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cachetraj import build_utd_model, paper_instance
+from cachetraj import paper_instance, solve
+from cachetraj.heuristics.greedy import greedy_tour
 from cachetraj.instance import BUDGET_TOL
-from cachetraj.models.utd import model_arcs
-from cachetraj.solvers.arrival_cuts import ArrivalCuts, ArrivalWindows, violated_arrival_set
+from cachetraj.models.utd import model_arcs, round_trip_fits
+from cachetraj.paths import reachable
+from cachetraj.solvers.arrival_cuts import ArrivalWindows, violated_arrival_set
+from cachetraj.solvers.root_fixing import root_fixing
 
 
 def tours(instance, most: int = 4):
@@ -87,16 +90,22 @@ def test_a_cut_is_found_exactly_when_no_arrival_times_exist(instance, seed):
         assert not time_flow_feasible(windows, x)
 
 
-def test_the_separator_cuts_a_tour_over_the_budget_only():
-    instance = paper_instance(8, 1.0, seed=3)
-    model = build_utd_model(instance, prune=False)
-    separator = ArrivalCuts(model, tolerance=1e-9)
-    arcs = list(model.A)
-    assert len(separator.variables) == len(arcs)
-    everywhere = [instance.start, *map(int, instance.customers), instance.end]
-    assert instance.tour_length(everywhere) > instance.budget
-    x = arc_point(arcs, everywhere)
-    (positions, coefficients, rhs), *others = list(separator.separate(x))
-    assert not others and rhs == 0.0
-    assert np.dot(coefficients, x[positions]) > 0
-    assert list(separator.separate(np.zeros(len(arcs)))) == []  # the empty tour takes no time
+@pytest.mark.parametrize("seed", [4, 6, 9, 20])
+def test_root_fixing_with_arrival_cuts_bounds_tighter_and_keeps_the_optimum(seed):
+    rng = np.random.default_rng(seed)  # paper instances whose root LP violates arrival cuts
+    instance = paper_instance(int(rng.integers(6, 11)), float(1 + 3 * rng.random()), seed=seed)
+    arcs, visits = model_arcs(instance), reachable(instance)
+    start = greedy_tour(instance)
+    leave = round_trip_fits(instance, arcs, visits)
+    plain = root_fixing(instance, arcs, visits, start, leave_start=leave)
+    timed = root_fixing(instance, arcs, visits, start, leave_start=leave, arrival_cuts=True)
+    optimum = solve(instance, "brute-force")
+    assert timed.stats["arrival_cuts"] >= 1 and timed.stats["converged"]
+    assert optimum.score - 1e-6 <= timed.bound < plain.bound - 1e-3
+    tour = [instance.index(location) for location in optimum.tour]
+    kept = set(itertools.compress(arcs, timed.keep_arcs))
+    if optimum.score > instance.tour_score(start) + 1e-9:
+        assert all(hop in kept for hop in zip(tour[:-1], tour[1:], strict=True))
+        assert timed.keep_visits[tour].all()
+    for coefs in timed.arrival_cuts:  # every tour satisfies the cuts given to SCIP
+        assert coefs @ arc_point(arcs, tour) <= 1e-9

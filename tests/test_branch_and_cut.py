@@ -50,6 +50,8 @@ CONFIGS = {
     "no-conflicts": {"trivial": False, "conflicts": False},
     # the closed tour may stay home in the root LP and the model
     "may-stay-home": {"trivial": False, "leave_start": False},
+    # arrival-time cuts in the root LP, its binding ones given to SCIP
+    "arrival-cuts": {"trivial": False, "arrival_cuts": True},
 }
 
 

@@ -94,6 +94,7 @@ SCIP_OPTIONS = {
     "no-tour-search": {"tour_search": False},
     "all-root-cuts": {"binding_cuts": False},
     "may-stay-home": {"leave_start": False},
+    "arrival-cuts": {"arrival_cuts": True},
 }
 SCIP_FAST = {"oplib/instances/gen1/att48-gen1-50.oplib", "oplib/instances/gen2/att48-gen2-50.oplib"}
 

@@ -23,9 +23,7 @@ projection of the time formulation's LP bound on the arcs alone.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -105,35 +103,3 @@ def violated_arrival_set(
     if not side.any():
         return None
     return ~side[:nodes]
-
-
-class ArrivalCuts:
-    """The arrival-time cuts of a UTD-structured model, separated at LP points (a
-    :class:`~cachetraj.solvers.branch_and_cut.RowSeparator` over its arcs ``x``).
-
-    Parameters
-    ----------
-    model
-        A UTD-structured Pyomo model (``x`` over ``A``) of ``model.instance``.
-    tolerance
-        Smallest violation worth a cut, as a share of the budget.
-    """
-
-    def __init__(self, model: Any, *, tolerance: float = 1e-4):
-        arcs = list(model.A)
-        self.variables = [model.x[a] for a in arcs]
-        tails = np.array([i for i, _ in arcs], dtype=np.int64)
-        heads = np.array([j for _, j in arcs], dtype=np.int64)
-        self.windows = ArrivalWindows.of(model.instance, tails, heads)
-        self.tolerance = tolerance * max(float(model.instance.budget), 1.0)
-
-    def separate(
-        self, values: np.ndarray
-    ) -> Iterable[tuple[Sequence[int], Sequence[float], float]]:
-        """The most violated arrival cut at the arc ``values``, if one is violated."""
-        inside = violated_arrival_set(self.windows, values, self.tolerance)
-        if inside is None:
-            return
-        coefs = self.windows.coefficients(inside)
-        positions = np.flatnonzero(np.abs(coefs) > 1e-12)
-        yield positions.tolist(), coefs[positions].tolist(), 0.0

@@ -959,6 +959,7 @@ def solve_scip(
     conflicts: bool = True,
     tour_search: bool = True,
     leave_start: bool = True,
+    arrival_cuts: bool = False,
     verbose: bool = False,
     progress: str | None = METHOD,
 ) -> Result:
@@ -1057,7 +1058,7 @@ verbose, progress
         stats["incumbent_s"] = elapsed()
         if start_tour is not None:
             stats["incumbent_score"] = instance.tour_score(start_tour)
-    arcs, visit_ub, cuts = model_arcs(instance), reachable(instance), []
+    arcs, visit_ub, cuts, arrival_rows = model_arcs(instance), reachable(instance), [], []
     leave_start = leave_start and round_trip_fits(instance, arcs, visit_ub)
     stats["leave_start"] = leave_start
     conflict = None
@@ -1084,12 +1085,14 @@ verbose, progress
             conflicts=conflict,
             binding_only=binding_cuts,
             leave_start=leave_start,
+            arrival_cuts=arrival_cuts,
         )
         stats.update({f"root_{key}": value for key, value in fixing.stats.items()})
         stats["root_lp_bound"] = fixing.bound
         root_bound = fixing.certified_bound  # the LP priced over every arc bounds all tours
         arcs = list(itertools.compress(arcs, fixing.keep_arcs))
         visit_ub, cuts = visit_ub & fixing.keep_visits, fixing.cuts
+        arrival_rows = [coefs[fixing.keep_arcs] for coefs in fixing.arrival_cuts]
     # out of time (or stopped, cachetraj.interrupt): the start tour and the root bound
     if out_of_time():
         outcome = EngineOutcome("time_limit")
@@ -1116,6 +1119,7 @@ verbose, progress
             restart=restart,
             visits_first=visits_first,
             cuts=cuts,
+            arrival_rows=arrival_rows,
             conflicts=conflict,
             leave_start=leave_start,
             tour_search=_tour_search(instance, time_limit, seed) if tour_search else None,
@@ -1179,6 +1183,7 @@ def _search(
     deadline: float,
     conflicts: np.ndarray | None,
     leave_start: bool,
+    arrival_rows: list[np.ndarray],
     **options: Any,
 ) -> EngineOutcome:
     """:func:`solve_model` until ``deadline`` (``time.perf_counter()``, ``inf``: none) on the
@@ -1191,6 +1196,15 @@ def _search(
         model.y[i].fix(0)
     if leave_start:
         require_departure(model)
+    if arrival_rows:  # coefficients over ``arcs``, of which the model may have pruned some
+        position = {arc: k for k, arc in enumerate(arcs)}
+        columns = [position[a] for a in model.A]
+        model.arrival_cuts = pyo.ConstraintList()
+        for coefs in arrival_rows:
+            terms = [
+                (coefs[k], model.x[a]) for k, a in zip(columns, model.A, strict=True) if coefs[k]
+            ]
+            model.arrival_cuts.add(sum(float(c) * x for c, x in terms) <= 0.0)
     separators = []
     if conflicts is not None:
         separators.append(ConflictCliques(model, conflicts, tolerance=options["tolerance"]))

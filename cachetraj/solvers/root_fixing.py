@@ -31,6 +31,7 @@ import numpy as np
 
 from cachetraj.instance import Instance
 from cachetraj.models.utd import MODEL_SLACK
+from cachetraj.solvers.arrival_cuts import ArrivalWindows, violated_arrival_set
 from cachetraj.solvers.conflicts import violated_cliques
 from cachetraj.solvers.fractional import fractional_subtours
 
@@ -44,6 +45,8 @@ _DUAL_TOL = 1e-7
 #: other instances measured needed 3 300 at most; from no basis it converged (12 s in all).
 _ITERATIONS_PER_LINE = 20
 _NO_ITERATION_LIMIT = 2**31 - 1
+#: Smallest violation of an arrival-time cut worth adding, in budgets.
+ARRIVAL_TOL = 1e-4
 
 
 @dataclass
@@ -60,6 +63,9 @@ class RootFixing:
         Subtour cuts ``(S, k)`` of the LP (valid for every tour): with ``binding_only``
         those whose dual is not zero at the last LP solved to optimality, and the cuts
         added after it (:meth:`_RootLP.binding_cuts`).
+    arrival_cuts
+        Arrival-time cuts of the LP (:mod:`cachetraj.solvers.arrival_cuts`), each as its
+        coefficients over the arcs given (right-hand side 0), chosen as ``cuts`` are.
     bound
         A bound on every tour: the LP bound over every arc if the pricing finished, else the
         least Lagrangian bound of its rounds (module docstring); ``None`` if no round was
@@ -74,6 +80,7 @@ class RootFixing:
     cuts: list[tuple[set[int], int]]
     bound: float | None
     stats: dict = field(default_factory=dict)
+    arrival_cuts: list[np.ndarray] = field(default_factory=list)
 
     @property
     def certified_bound(self) -> float:
@@ -104,6 +111,10 @@ class _RootLP:
         self.cuts: list[tuple[set[int], int]] = []
         self.cliques: list[list[int]] = []
         self.cut_duals: np.ndarray | None = None  # of the cuts at the last optimal solve
+        # arrival cuts: coefficients over every arc, in budget units, and their rows
+        self.arrival_coefs: list[np.ndarray] = []
+        self.arrival_rows: list[int] = []
+        self.arrival_duals: np.ndarray | None = None
         self.highs = highspy.Highs()
         self.highs.setOptionValue("output_flag", False)
         # presolve on every re-solve cost 15 times the solve on pr264-gen2-50
@@ -155,6 +166,10 @@ class _RootLP:
                 if members[self.tails[a]] and not members[self.heads[a]]:
                     rows.append(row)
                     coefs.append(1.0)
+            for row, arrival in zip(self.arrival_rows, self.arrival_coefs, strict=True):
+                if arrival[a] != 0.0:
+                    rows.append(row)
+                    coefs.append(float(arrival[a]))
             indices += rows
             values += coefs
         self.in_lp[arcs] = self.highs.getNumCol() + np.arange(len(arcs))
@@ -204,6 +219,15 @@ class _RootLP:
             self.cut_sets.append(inside)
             self.cuts.append((set(members), k))
 
+    def add_arrival_cut(self, coefficients: np.ndarray) -> None:
+        """Add the arrival-time cut ``coefficients . x <= 0`` (over every arc, in time
+        units)."""
+        scaled = coefficients / self.scale
+        columns = np.flatnonzero((self.in_lp >= 0) & (scaled != 0.0))
+        self.arrival_rows.append(self.highs.getNumRow())
+        self.arrival_coefs.append(scaled)
+        self._add_row(-np.inf, 0.0, self.in_lp[columns].tolist(), scaled[columns].tolist())
+
     def add_cliques(self, cliques: list[list[int]]) -> None:
         """Add ``sum y[k] <= 1`` over each clique of conflicting locations."""
         for clique in cliques:
@@ -238,6 +262,7 @@ class _RootLP:
         if optimal:
             row_dual = np.asarray(highs.getSolution().row_dual)
             self.cut_duals = row_dual[np.asarray(self.cut_rows, dtype=np.int64)]
+            self.arrival_duals = row_dual[np.asarray(self.arrival_rows, dtype=np.int64)]
         return optimal
 
     def binding_cuts(self) -> list[tuple[set[int], int]]:
@@ -252,6 +277,17 @@ class _RootLP:
         solved = len(self.cut_duals)
         binding = np.abs(self.cut_duals) > _DUAL_TOL
         return [cut for c, cut in enumerate(self.cuts) if c >= solved or binding[c]]
+
+    def binding_arrival_cuts(self, all_cuts: bool = False) -> list[np.ndarray]:
+        """The arrival cuts chosen as :meth:`binding_cuts` chooses (every one with
+        ``all_cuts``), in time units."""
+        duals = None if all_cuts else self.arrival_duals
+        solved = 0 if duals is None else len(duals)
+        return [
+            self.scale * coefs
+            for c, coefs in enumerate(self.arrival_coefs)
+            if duals is None or c >= solved or abs(duals[c]) > _DUAL_TOL
+        ]
 
     def point(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The LP's arcs (positions), their values and the visit values."""
@@ -276,6 +312,9 @@ class _RootLP:
             weight = pi[row]
             if weight != 0.0:
                 dual += weight * (members[self.tails] & ~members[self.heads])
+        for row, coefs in zip(self.arrival_rows, self.arrival_coefs, strict=True):
+            if pi[row] != 0.0:
+                dual += pi[row] * coefs
         return -dual, np.asarray(solution.col_dual)[:n]
 
 
@@ -292,6 +331,7 @@ def root_fixing(
     conflicts: np.ndarray | None = None,
     binding_only: bool = True,
     leave_start: bool = False,
+    arrival_cuts: bool = False,
 ) -> RootFixing:
     """Solve the root LP over ``arcs`` by pricing and drop what no better tour can use.
 
@@ -323,6 +363,9 @@ def root_fixing(
         A closed tour leaves its start (the start row an equality; valid where
         :func:`~cachetraj.models.utd.round_trip_fits`). The bound then holds for the tours
         that leave, and so for all (the empty tour scores 0).
+    arrival_cuts
+        Separate arrival-time cuts (:mod:`cachetraj.solvers.arrival_cuts`), one a round,
+        once no subtour cut or clique is violated.
 
     Returns
     -------
@@ -332,6 +375,7 @@ def root_fixing(
     tails = np.array([i for i, _ in arcs], dtype=np.int64)
     heads = np.array([j for _, j in arcs], dtype=np.int64)
     lp = _RootLP(instance, tails, heads, np.asarray(visit_ub, dtype=bool), leave_start)
+    windows = ArrivalWindows.of(instance, tails, heads) if arrival_cuts else None
     lp.add_arcs(_first_arcs(instance, tails, heads, start_tour, neighbours))
     stats = {"rounds": 0, "priced": 0}
     converged = False
@@ -348,6 +392,8 @@ def root_fixing(
             cliques = violated_cliques(lp.point()[2], conflicts, tolerance=tolerance)
             lp.add_cliques(cliques)
             found = cliques
+        if not found and separating and windows is not None:
+            found = _separate_arrival(lp, windows)
         if found:
             continue
         arc_costs, visit_costs = lp.reduced_costs()
@@ -370,17 +416,20 @@ def root_fixing(
             instance, lp, bound, arc_costs, visit_costs, start_tour, keep_visits
         )
     cuts = lp.binding_cuts() if binding_only else list(lp.cuts)
+    arrival = lp.binding_arrival_cuts(all_cuts=not binding_only)
     stats.update(
         converged=converged,
         cuts=len(lp.cuts),
         cuts_kept=len(cuts),
         cliques=len(lp.cliques),
+        arrival_cuts=len(lp.arrival_coefs),
+        arrival_cuts_kept=len(arrival),
         lp_arcs=int((lp.in_lp >= 0).sum()),
         arcs_dropped=int((~keep_arcs).sum()),
         visits_dropped=int((np.asarray(visit_ub, dtype=bool) & ~keep_visits).sum()),
         seconds=time.perf_counter() - began,
     )
-    return RootFixing(keep_arcs, keep_visits, cuts, bound, stats)
+    return RootFixing(keep_arcs, keep_visits, cuts, bound, stats, arrival)
 
 
 def _separate(lp: _RootLP, tolerance: float) -> list[tuple[set[int], int]]:
@@ -388,6 +437,20 @@ def _separate(lp: _RootLP, tolerance: float) -> list[tuple[set[int], int]]:
     columns, x, y = lp.point()
     tails, heads = lp.tails[columns], lp.heads[columns]
     return fractional_subtours(tails, heads, x, y, lp.s, lp.e, tolerance=tolerance)
+
+
+def _separate_arrival(lp: _RootLP, windows: ArrivalWindows) -> list[np.ndarray]:
+    """The most violated arrival cut at the LP point (by a ten-thousandth of the budget), added
+    to the LP; as a list of its coefficients (empty if none is violated)."""
+    columns, x, _ = lp.point()
+    point = np.zeros(len(lp.tails))
+    point[columns] = x
+    inside = violated_arrival_set(windows, point, ARRIVAL_TOL * lp.scale)
+    if inside is None:
+        return []
+    coefficients = windows.coefficients(inside)
+    lp.add_arrival_cut(coefficients)
+    return [coefficients]
 
 
 def _first_arcs(instance, tails, heads, start_tour, neighbours) -> np.ndarray:
