@@ -1204,7 +1204,8 @@ def _search(
             terms = [
                 (coefs[k], model.x[a]) for k, a in zip(columns, model.A, strict=True) if coefs[k]
             ]
-            model.arrival_cuts.add(sum(float(c) * x for c, x in terms) <= 0.0)
+            if terms:  # a cut on dropped arcs only would be 0 <= 0
+                model.arrival_cuts.add(sum(float(c) * x for c, x in terms) <= 0.0)
     separators = []
     if conflicts is not None:
         separators.append(ConflictCliques(model, conflicts, tolerance=options["tolerance"]))
