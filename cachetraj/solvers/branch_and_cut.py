@@ -1022,6 +1022,15 @@ verbose, progress
         ``a < 1`` lets the LP visit a fraction ``a`` of a tour ``1 / a`` times as long
         (gr137-gen3-50's root LP: 98 locations at 0.78 each; bound 4 265 -> 4 222, optimum
         3 954).
+    arrival_cuts
+        The root LP also separates arrival-time cuts (:mod:`cachetraj.solvers.arrival_cuts`,
+        the ``"time"`` formulation's LP projected on the arcs), one a round once no subtour
+        cut or clique is violated, and SCIP gets its binding ones as rows of the model. Where
+        the budget binds (half the tour through every location) the bound falls far (the
+        LP of the arcs kept, converged: gr137-gen3-50 6.8 -> 1.0 % above the optimum,
+        pr107-gen3-50 -> 17.5 %, d198-gen4-40 4.0 -> 1.9 %;
+        ``benchmarks/bench_root_bounds.py``), but the dense rows converge slowly and slow
+        SCIP's LP; off by default.
 
     Returns
     -------

@@ -365,7 +365,7 @@ def root_fixing(
         that leave, and so for all (the empty tour scores 0).
     arrival_cuts
         Separate arrival-time cuts (:mod:`cachetraj.solvers.arrival_cuts`), one a round,
-        once no subtour cut or clique is violated.
+        once the LP is optimal over every arc with no subtour cut or clique violated.
 
     Returns
     -------
@@ -392,8 +392,6 @@ def root_fixing(
             cliques = violated_cliques(lp.point()[2], conflicts, tolerance=tolerance)
             lp.add_cliques(cliques)
             found = cliques
-        if not found and separating and windows is not None:
-            found = _separate_arrival(lp, windows)
         if found:
             continue
         arc_costs, visit_costs = lp.reduced_costs()
@@ -403,6 +401,10 @@ def root_fixing(
             best = (lagrangian, arc_costs, visit_costs)
         negative = np.flatnonzero((arc_costs < -_DUAL_TOL) & outside)
         if not len(negative):
+            # arrival cuts only on the LP optimal over every arc: their slow rounds then
+            # cannot cost the subtour LP its bound and its fixing
+            if separating and windows is not None and _separate_arrival(lp, windows):
+                continue
             converged = True
             break
         most = _PRICED_PER_ROUND + instance.n
