@@ -1023,14 +1023,12 @@ verbose, progress
         (gr137-gen3-50's root LP: 98 locations at 0.78 each; bound 4 265 -> 4 222, optimum
         3 954).
     arrival_cuts
-        The root LP also separates arrival-time cuts (:mod:`cachetraj.solvers.arrival_cuts`,
-        the ``"time"`` formulation's LP projected on the arcs), one a round once no subtour
-        cut or clique is violated, and SCIP gets its binding ones as rows of the model. Where
-        the budget binds (half the tour through every location) the bound falls far (the
-        LP of the arcs kept, converged: gr137-gen3-50 6.8 -> 1.0 % above the optimum,
-        pr107-gen3-50 -> 17.5 %, d198-gen4-40 4.0 -> 1.9 %;
-        ``benchmarks/bench_root_bounds.py``), but the dense rows converge slowly and slow
-        SCIP's LP; off by default.
+        Once the root LP is optimal over every arc, it also separates arrival-time cuts
+        (:mod:`cachetraj.solvers.arrival_cuts`: the ``"time"`` formulation's LP projected
+        on the arcs), one a round, and prices again; SCIP gets the binding ones as rows.
+        Where the budget binds the bound falls far: at 60 s, gr137-gen3-50 bound 4 193 ->
+        3 974 (gap 5.7 -> 0.5 %), pr107-gen3-50 28.2 -> 7.8 %, d198-gen4-40 3.3 -> 1.9 %,
+        pr144-gen3-50 13.6 -> 10.4 % (one run each, side by side).
 
     Returns
     -------

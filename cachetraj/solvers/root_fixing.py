@@ -16,8 +16,9 @@ and the start tour, so the branch-and-cut on it stays exact. The cuts found go t
 
 In minimisation form (``min -score . y``) with row duals ``pi`` the reduced cost of arc
 ``(i, j)`` is ``-pi . A[:, (i, j)]``: the duals of ``i``'s out-row and of ``j``'s in-row (or
-of the start and end rows), of the budget row times the arc's time, and of every cut whose
-set holds ``i`` but not ``j``.
+of the start and end rows), of the budget row times the arc's time, of every cut whose
+set holds ``i`` but not ``j``, and of every arrival-time cut (``arrival_cuts``) times the
+arc's coefficient in it.
 """
 
 from __future__ import annotations
