@@ -9,7 +9,7 @@ Directed-flow formulation with arc variables ``x[i, j]`` and visit variables ``y
 * ``sum d[i, j] x[i, j] <= budget + MODEL_SLACK`` (the checker allows ``BUDGET_TOL``);
 * maximise ``sum score[i] y[i]`` (start and end are fixed visited; their score is constant).
 
-Subtour elimination comes in two formulations (``formulation=``):
+Subtour elimination comes in three formulations (``formulation=``):
 
 ``"lazy"`` (default, for the engines)
     Subtour cuts of a valid form, not the paper's printed (wrong) one: for ``S`` avoiding

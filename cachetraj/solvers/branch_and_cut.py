@@ -1196,7 +1196,8 @@ def _search(
     """:func:`solve_model` until ``deadline`` (``time.perf_counter()``, ``inf``: none) on the
     UTD model with only ``arcs`` and the visits outside ``visit_ub`` fixed at 0, separating
     the cliques of ``conflicts`` (``None``: none), its tour leaving the start with
-    ``leave_start`` where a round trip is left in it. The model is freed on return, within
+    ``leave_start`` where a round trip is left in it, with the root LP's ``arrival_rows``
+    (coefficients over ``arcs``) as rows ``<= 0``. The model is freed on return, within
     the time limit (0.3 s for pr264-gen2-50's full model), not after the clock has stopped."""
     model = build_utd_model(instance, arcs=arcs)
     for i in np.flatnonzero(reachable(instance) & ~visit_ub).tolist():
