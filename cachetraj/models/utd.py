@@ -394,15 +394,31 @@ def _add_flow(m: pyo.ConcreteModel, ok: np.ndarray) -> None:
     m.flow_balance = pyo.Constraint(m.N, rule=balance_rule)
 
 
+def arrival_windows(
+    instance: Instance, tails: np.ndarray, heads: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per arc ``tails -> heads``: its time, and the earliest and latest time the tour may
+    reach its head by it (``to_i + d`` and ``budget - back_j`` of the module docstring; the
+    time itself on the arcs out of the start). The latest is below the earliest, or below
+    0, on an arc no tour within the budget can use."""
+    to, back = detours(instance)
+    times = instance.times[tails, heads].astype(float)
+    early = np.where(tails == instance.start, times, to[tails] + times)
+    late = instance.budget + MODEL_SLACK - np.where(heads == instance.end, 0.0, back[heads])
+    return times, early, late
+
+
 def add_arrival_times(m: pyo.ConcreteModel) -> None:
     """Add the arrival-time flow of the module docstring to a UTD-structured model (over its
     arcs ``A``, times ``d`` and the budget of its instance): complete subtour elimination
     that also ties the budget to every arc."""
-    instance, s, e = m.instance, m.start, m.end
-    to, back = detours(instance)
-    limit = instance.budget + MODEL_SLACK
-    early = {(i, j): 0.0 if i == s else float(to[i]) + m.d[i, j] for i, j in m.A}
-    late = {(i, j): max(limit - (0.0 if j == e else float(back[j])), 0.0) for i, j in m.A}
+    s, e = m.start, m.end
+    arcs = list(m.A)
+    tails = np.array([i for i, _ in arcs], dtype=np.int64)
+    heads = np.array([j for _, j in arcs], dtype=np.int64)
+    _, earliest, latest = arrival_windows(m.instance, tails, heads)
+    early = dict(zip(arcs, earliest.tolist(), strict=True))
+    late = dict(zip(arcs, np.maximum(latest, 0.0).tolist(), strict=True))
     m.arrival = pyo.Var(m.A, bounds=lambda m, i, j: (0.0, late[i, j]))
     m.arrival_early = pyo.Constraint(
         m.A,

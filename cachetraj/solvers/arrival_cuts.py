@@ -28,8 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cachetraj.instance import Instance
-from cachetraj.models.utd import MODEL_SLACK
-from cachetraj.paths import detours
+from cachetraj.models.utd import arrival_windows
 from cachetraj.solvers.maxflow import residual_network, sink_side
 
 
@@ -52,19 +51,17 @@ class ArrivalWindows:
         """The windows of the arcs ``tails -> heads`` of ``instance``."""
         s, e, n = instance.start, instance.end, instance.n
         tails, heads = np.asarray(tails, dtype=np.int64), np.asarray(heads, dtype=np.int64)
-        to, back = detours(instance)
-        times = instance.times[tails, heads].astype(float)
-        from_start = tails == s
-        early = np.where(from_start, times, to[tails] + times)
-        late = instance.budget + MODEL_SLACK - np.where(heads == e, 0.0, back[heads])
-        late = np.where(from_start, times, np.maximum(late, early))
+        times, early, late = arrival_windows(instance, tails, heads)
+        # the network's capacities late - early must not be negative: an arc no tour uses
+        # gets an empty window (its coefficient does not matter, no tour has it)
+        late = np.where(tails == s, times, np.maximum(late, early))
         sink = n if instance.closed else e
         heads = np.where(heads == e, sink, heads) if instance.closed else heads
         return cls(tails, heads, times, early, late, sink, n + 1 if instance.closed else n)
 
     def coefficients(self, inside: np.ndarray) -> np.ndarray:
         """Per arc, its coefficient in the cut of the node set ``inside`` (a mask over the
-        ``n + 1`` nodes of the network), whose right-hand side is 0."""
+        :attr:`nodes` of the network), whose right-hand side is 0."""
         tail_in, head_in = inside[self.tails], inside[self.heads]
         coefs = np.where(tail_in, self.times, 0.0)
         if inside[self.sink]:
@@ -76,7 +73,7 @@ class ArrivalWindows:
 def violated_arrival_set(
     windows: ArrivalWindows, arc_values: np.ndarray, tolerance: float
 ) -> np.ndarray | None:
-    """The node set (a mask over ``n + 1`` nodes) of the most violated arrival cut at the arc
+    """The node set (a mask over the network's nodes) of the most violated arrival cut at the arc
     point ``arc_values``, if it is violated by more than ``tolerance`` (in time units), else
     ``None``."""
     w, x = windows, np.asarray(arc_values, dtype=float)

@@ -39,8 +39,9 @@ def sink_side(first, arcs, to, capacity, sources, sink, enough):
     and ``sink`` of a :func:`residual_network`, or all False once ``enough`` flow gets
     through."""
     # the nodes the sources cannot reach once a maximum flow to sink is sent (augmenting
-    # shortest paths: flows here are at most 1 and the support graphs sparse, so a few
-    # augmentations settle each); all False once the flow reaches enough (no cut below it)
+    # shortest paths, polynomial whatever the capacities; the networks here are sparse, so
+    # a few augmentations settle each); all False once the flow reaches enough (no cut
+    # below it)
     n = len(sources)
     residual = capacity.copy()
     via = np.empty(n, np.int64)
