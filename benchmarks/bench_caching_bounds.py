@@ -40,24 +40,29 @@ from bench_caching import grid_problem, point_row
 from cachetraj.caching import build_caching_model, solve_caching
 from cachetraj.heuristics.ils import warm_up
 from cachetraj.models.utd import MODEL_SLACK
+from cachetraj.solvers.arrival_cuts import ArrivalWindows, violated_arrival_set
 from cachetraj.solvers.fractional import fractional_subtours
 from cachetraj.solvers.root_fixing import root_fixing
 
-RELAXATIONS = ("pairs", "file-rows", "file-tours")
+RELAXATIONS = ("pairs", "pairs-arrival", "file-rows", "file-rows-arrival", "file-tours")
+#: Smallest violation of an arrival cut worth a row, in budgets (the engine's).
+ARRIVAL_TOL = 1e-4
 INF = highspy.kHighsInf
 
 
 class JointLP:
     """The pair form's LP in HiGHS (maximised), with the rows of a relaxation and a
-    subtour-cut loop over the tour's flow and, for ``file-tours``, every file's flow."""
+    subtour-cut loop over the tour's flow and, for ``file-tours``, every file's flow; with
+    ``-arrival``, the tour's arrival cuts; with ``leave_start``, the start left once."""
 
-    def __init__(self, model, relaxation: str):
+    def __init__(self, model, relaxation: str, leave_start: bool = False):
         instance, catalogue = model.instance, model.catalogue
+        relaxation, arrival, _ = relaxation.partition("-arrival")
         self.s, self.e, self.n = instance.start, instance.end, instance.n
         arcs = list(model.A)
         self.tails = np.array([i for i, _ in arcs], dtype=np.int64)
         self.heads = np.array([j for _, j in arcs], dtype=np.int64)
-        scale = max(1.0, float(instance.budget))
+        self.scale = scale = max(1.0, float(instance.budget))
         self.times = np.array([model.d[a] for a in arcs]) / scale
         self.budget = (float(instance.budget) + MODEL_SLACK) / scale
         self.highs = highspy.Highs()
@@ -78,6 +83,10 @@ class JointLP:
         self.z = self._columns(weights, 0.0, 1.0)
         self._flow(self.x, self.y)
         self._row(-INF, self.budget, self.x, self.times)
+        if leave_start:
+            leaving = self.x[self.tails == self.s]
+            self._row(1.0, INF, leaving, np.ones(len(leaving)))
+        self.windows = ArrivalWindows.of(instance, self.tails, self.heads) if arrival else None
         sizes = catalogue.sizes.astype(float)
         self._row(-INF, float(catalogue.capacity), self.c, sizes)
         ends = {self.s, self.e}
@@ -154,7 +163,8 @@ class JointLP:
             self.flows.append((x, v))
 
     def solve(self) -> tuple[float, int]:
-        """The LP's optimum once no subtour cut is violated, and the rounds it took."""
+        """The LP's optimum once no subtour cut (and with ``-arrival`` no arrival cut) is
+        violated, and the rounds it took."""
         rounds = 0
         while True:
             self.highs.run()
@@ -170,21 +180,29 @@ class JointLP:
                     leaving = x[inside[self.tails] & ~inside[self.heads]]
                     self._row(0.0, INF, [*leaving, v[k]], [1.0] * len(leaving) + [-1.0])
                     found += 1
+            if not found and self.windows is not None:
+                tolerance = ARRIVAL_TOL * self.scale
+                inside = violated_arrival_set(self.windows, values[self.x], tolerance)
+                if inside is not None:
+                    self._row(-INF, 0.0, self.x, self.windows.coefficients(inside) / self.scale)
+                    found = 1
             if not found:
                 return self.highs.getInfo().objective_function_value, rounds
 
 
-def run_point(n, files, capacity, fit, locality, seed, relaxations, heuristic_time) -> dict:
+def run_point(
+    n, files, capacity, fit, locality, seed, relaxations, heuristic_time, leave_start
+) -> dict:
     instance, catalogue, _ = grid_problem(n, files, capacity, fit, locality, seed)
     best = solve_caching(
         instance, catalogue, method="joint", time_limit=heuristic_time, seed=seed
     ).score
-    row = point_row(n, files, capacity, fit, locality, seed) | {"joint": round(best, 4)}
-    # the start may be left by less than one, as without leave_start (the may-stay row)
-    model = build_caching_model(instance, catalogue, rewards="pairs", leave_start=False)
+    row = point_row(n, files, capacity, fit, locality, seed)
+    row |= {"leave_start": leave_start, "joint": round(best, 4)}
+    model = build_caching_model(instance, catalogue, rewards="pairs")
     for relaxation in relaxations:
         began = time.perf_counter()
-        lp = JointLP(model, relaxation)
+        lp = JointLP(model, relaxation, leave_start)
         bound, rounds = lp.solve()
         row[f"{relaxation}_bound"] = round(bound, 4)
         row[f"{relaxation}_gap_pct"] = round(100 * (bound - best) / best, 2) if best else 0.0
@@ -205,6 +223,9 @@ def main(argv=None) -> int:
     parser.add_argument("--relaxations", nargs="+", choices=RELAXATIONS, default=RELAXATIONS)
     parser.add_argument("--heuristic-time", type=float, default=1.0, help="seconds of joint")
     parser.add_argument(
+        "--leave-start", action="store_true", help="the tour leaves its start (engine's row)"
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         default=Path(__file__).parent / "results" / "bench_caching_bounds.csv",
@@ -214,13 +235,13 @@ def main(argv=None) -> int:
     rows = []
     grid = itertools.product(args.n, args.files, args.capacity, args.fit, args.locality, args.seeds)
     for point in grid:
-        rows.append(run_point(*point, args.relaxations, args.heuristic_time))
+        rows.append(run_point(*point, args.relaxations, args.heuristic_time, args.leave_start))
         args.out.parent.mkdir(parents=True, exist_ok=True)
         pd.DataFrame(rows).to_csv(args.out, index=False)  # after every point: a long run keeps them
         line = ", ".join(f"{key} {value}" for key, value in rows[-1].items())
         print(f"point {len(rows)}: {line}", flush=True)
     table = pd.DataFrame(rows)
-    shown = ["n", "files", "capacity", "fit", "locality", "seed", "joint"]
+    shown = ["n", "files", "capacity", "fit", "locality", "seed", "leave_start", "joint"]
     shown += [f"{r}_{k}" for r in args.relaxations for k in ("bound", "gap_pct", "s")]
     print()
     print(table[shown].to_string(index=False))

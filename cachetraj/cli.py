@@ -183,6 +183,15 @@ def add_solve_command(subparsers: argparse._SubParsersAction) -> None:
         help="method heuristic: N searches side by side in threads, one per core, the best "
         "tour kept (default 1)",
     )
+    parser.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an option of the method, or of the exact method's engine (e.g. "
+        "arrival_cuts=true, rewards=pairs); VALUE a TOML value (true, 0.5, an array) or a "
+        "plain string (repeatable; the Python API's keyword options)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write the tour as CSV")
     parser.add_argument("--plot", type=Path, metavar="OUT", help="draw the tour (.png, .pdf, .svg)")
@@ -315,14 +324,18 @@ PROVING = ("exact", "highs-loop", "brute-force")
 def _solver(args: argparse.Namespace, catalogue: Any):
     """The solve to run, with the method, its options and the engine checked before any work
     starts (by the same registries as the Python API and the sweeps)."""
+    from cachetraj.cli_options import parse_options
+
     given = {"engine": args.engine, "workers": args.workers}
     options = {option: value for option, value in given.items() if value is not None}
+    extra = parse_options(args.option)
     if args.max_iterations is not None and args.method not in PROVING:
         args.time_limit = None  # the iteration budget is the stopping rule
     if catalogue is not None:
         from cachetraj.caching.methods import CACHING_METHODS, ENGINES
 
-        _check_method(args, CACHING_METHODS, ENGINES, options)
+        _check_method(args, CACHING_METHODS, ENGINES, options, extra)
+        options |= extra
         from cachetraj.caching.solve import solve_caching
 
         def solver(instance):
@@ -340,7 +353,8 @@ def _solver(args: argparse.Namespace, catalogue: Any):
     from cachetraj.methods import METHODS, solve
     from cachetraj.solvers.exact import ENGINES
 
-    _check_method(args, METHODS, ENGINES, options)
+    _check_method(args, METHODS, ENGINES, options, extra)
+    options |= extra
 
     def solver(instance):
         return solve(instance, args.method, time_limit=args.time_limit, seed=args.seed, **options)
@@ -351,11 +365,18 @@ def _solver(args: argparse.Namespace, catalogue: Any):
 def _single_uav_only(args: argparse.Namespace) -> None:
     if args.workers is not None:
         raise InputError("applies to one UAV's heuristic, not to a fleet", field="--workers")
+    if args.option:
+        raise InputError("applies to one UAV's method, not to a fleet", field="--option")
 
 
-def _check_method(args: argparse.Namespace, methods: Any, engines: Any, options: dict) -> None:
+def _check_method(
+    args: argparse.Namespace, methods: Any, engines: Any, options: dict, extra: dict
+) -> None:
     """``--method`` registered, ``--engine`` and ``--workers`` (if given) options it takes,
-    the engine registered."""
+    the engine registered, each ``--option`` one the method (or, if it forwards them, its
+    engine) declares, of its default's kind."""
+    from cachetraj.cli_options import FIELD, check_kinds
+
     # the method's module is imported here, before the solve's output redirection: the
     # HiGHS loop's Pyomo output capture deadlocked when first imported inside it
     methods.get(args.method, field="--method")
@@ -363,6 +384,15 @@ def _check_method(args: argparse.Namespace, methods: Any, engines: Any, options:
         methods.check_options(args.method, [option], field=f"--{option}")
     if args.engine is not None:
         engines.check(args.engine, field="--engine")
+    if not extra:
+        return
+    if methods.options(args.method) is None:  # forwarded to the engine (exact)
+        engine = args.engine or methods.defaults(args.method)["engine"]
+        engines.check_options(engine, extra, field=FIELD)
+        check_kinds(extra, engines.defaults(engine))
+    else:
+        methods.check_options(args.method, extra, field=FIELD)
+        check_kinds(extra, methods.defaults(args.method))
 
 
 def _check_plot_format(path: Path) -> None:

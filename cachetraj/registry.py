@@ -119,6 +119,11 @@ class Registry:
         """The keyword options ``name`` declares; ``None`` if it forwards ``**options``."""
         return _declared(self.get(name))
 
+    def defaults(self, name: str) -> dict[str, Any]:
+        """Default of each keyword-only parameter of ``name``'s function
+        (``inspect.Parameter.empty`` for one without)."""
+        return _defaults(self.get(name))
+
     def check_options(
         self,
         name: str,
@@ -170,6 +175,12 @@ class _FacetView(Registry):
 
     def __delitem__(self, name: str) -> None:
         raise TypeError(f"remove {name!r} from the registry this view of {self._facet!r} reads")
+
+
+@functools.cache
+def _defaults(function: Callable[..., Any]) -> dict[str, Any]:
+    parameters = inspect.signature(function).parameters.values()
+    return {p.name: p.default for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY}
 
 
 @functools.cache

@@ -107,6 +107,26 @@ def test_exact_with_engine(capsys, tmp_path):
     assert record["score"] == 5 and record["tour"] == ["base", "A", "base"]
 
 
+def test_option_values_are_toml_or_plain_strings():
+    from cachetraj.cli_options import parse_options
+
+    texts = ["a=1", "b = 0.5", "c=true", "d=[1, 2]", "e='x y'", "f=pairs", "g="]
+    options = parse_options(texts)
+    assert options == {"a": 1, "b": 0.5, "c": True, "d": [1, 2], "e": "x y", "f": "pairs", "g": ""}
+
+
+def test_options_reach_the_method_and_the_engine(capsys):
+    pytest.importorskip("cachetraj.solvers.exact")
+    plain = run_json(capsys, "solve", DEMO, "--time-limit", "60")
+    for option in ("arrival_cuts=true", "leave_start=false", "tolerance=0.1"):
+        record = run_json(capsys, "solve", DEMO, "--time-limit", "60", "--option", option)
+        assert record["status"] == "optimal" and record["score"] == plain["score"]
+    heuristic = ("solve", DEMO, "--method", "heuristic", "--max-iterations", "20")
+    assert "neighbours" not in run_json(capsys, *heuristic)["stats"]
+    # the candidate-list search of large instances, which reports its neighbour lists
+    assert "neighbours" in run_json(capsys, *heuristic, "--option", "large=true")["stats"]
+
+
 def test_csv_output_and_no_overwrite(capsys, tmp_path, greedy):
     out = tmp_path / "tour.csv"
     record = run_json(capsys, "solve", DEMO, "--method", "greedy", "--csv", out)
@@ -158,6 +178,14 @@ def test_caching_exact_takes_an_engine(capsys, tmp_path):
     for engine in caching.ENGINES:
         record = run_json(capsys, "solve", path, "--engine", engine, "--time-limit", "60")
         assert record["method"] == f"exact/{engine}" and record["status"] == "optimal"
+    pairs = run_json(capsys, "solve", path, "--option", "rewards=pairs", "--time-limit", "60")
+    assert pairs["status"] == "optimal" and pairs["score"] == pytest.approx(record["score"])
+    for option, message in [
+        ("rewards=7", "--option: rewards must be a string, got 7"),
+        ("arrival_cuts=true", "caching method 'exact' takes no option 'arrival_cuts'"),
+    ]:
+        status, _, err = run(capsys, "solve", path, "--option", option)
+        assert status == 2 and message in err and err.count("\n") == 1
         assert record["cache"]
     status, out, err = run(capsys, "solve", path, "--method", "most-popular", "--engine", "scip")
     assert status == 2 and out == ""
@@ -217,6 +245,17 @@ def test_bad_scenarios_exit_2_with_one_line(capsys, tmp_path, toml, csv_text, me
             "--workers: method 'greedy' takes no option 'workers'",
         ),
         (["--workers", "2"], "takes no option 'workers'"),
+        (["--option", "nokey"], "--option: expected KEY=VALUE, got 'nokey'"),
+        (["--option", "arrival_cuts=yes"], "arrival_cuts must be true or false, got 'yes'"),
+        (["--option", "tolerance=true"], "--option: tolerance must be a number, got True"),
+        (["--option", "warp=1"], "--option: exact engine 'scip' takes no option 'warp'"),
+        (["--option", "time_limit=3"], "--option: time_limit has a flag of its own: --time-limit"),
+        (["--option", "tolerance=0.1", "--option", "tolerance=0.2"], "tolerance given twice"),
+        (
+            ["--engine", "highs-loop", "--option", "arrival_cuts=true"],
+            "--option: exact engine 'highs-loop' takes no option 'arrival_cuts'",
+        ),
+        (["--method", "greedy", "--option", "x=1"], "--option: method 'greedy' takes no option"),
         (["--csv", "/no/such/folder/t.csv"], "folder '/no/such/folder' does not exist"),
         (["--plot", "tour.xyz"], "unknown image format '.xyz'"),
     ],

@@ -295,3 +295,11 @@ def test_workers_are_refused_for_a_fleet(capsys):
     out, err = capsys.readouterr()
     assert out == "" and err.count("\n") == 1
     assert "--workers: applies to one UAV's heuristic, not to a fleet" in err
+
+
+def test_options_are_refused_for_a_fleet(capsys):
+    path = SCENARIOS / "fleet.toml"
+    assert main(["solve", str(path), "--option", "leave_start=true"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert "--option: applies to one UAV's method, not to a fleet" in err

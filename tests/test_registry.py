@@ -37,6 +37,15 @@ def test_registry_lookup_hint_and_choices():
         registry.register("bad", "math.floor")
 
 
+def test_defaults_are_the_declared_keyword_defaults():
+    def widget(instance, *, size: int = 3, name: str = "w", needed: float):
+        return instance
+
+    registry = Registry("widget", {"w": widget})
+    assert registry.defaults("w") == {"size": 3, "name": "w", "needed": inspect.Parameter.empty}
+    assert registry.defaults("w") is registry.defaults("w")  # worked out once
+
+
 def test_an_engine_registers_its_caching_adapter_with_it():
     engines = Registry("engine")
     engines.register("a", "math:floor", caching="math:ceil")
