@@ -14,7 +14,8 @@ unvisited neighbours as one path and cuts the tour back) and descends to a local
 A tour replaces the current one if its score is within ``ACCEPT`` of the best since the
 last restart (record-to-record travel); after a run of iterations without a new best the
 search restarts, alternately from the best tour and from a noisy construction. Perturbations grow
-with the number of iterations since the last new best, up to the whole tour. The search is
+with the number of iterations since the last new best, up to the whole tour or
+:data:`~cachetraj.heuristics.search.PERTURB_MAX` locations, whichever is less. The search is
 compiled (:mod:`cachetraj.jit`): an iteration at 80 locations costs tens of microseconds.
 Insertion, exchanges and Or-opt look at the hops next to a location's nearest neighbours
 (:data:`~cachetraj.heuristics.tour_ops.NEIGHBOURS`), so an iteration at 400 locations costs

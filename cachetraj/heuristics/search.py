@@ -18,8 +18,13 @@ from cachetraj.jit import integer, jit, jit_nogil, new_state, now, uniform
 
 #: Iterations without a new best before each restart.
 RESTART_AFTER = 40
-#: Iterations without a new best over which the largest perturbation grows to the tour.
+#: Iterations without a new best over which the largest perturbation grows to the tour ...
 GROW_OVER = 30
+#: ... or to this many locations, if fewer. Repairing a perturbation costs about its size,
+#: and one that takes out most of a tour of 100-200 locations rarely leads back above it:
+#: on OPLib at 200-400 nodes with 1 s (52 instances x 4 seeds) the mean gap fell from 0.88 %
+#: unbounded to 0.71 % (0.80 % with 60, 0.98 % with 15); below 200 nodes 0.079 -> 0.041 %.
+PERTURB_MAX = 30
 #: Record-to-record acceptance: a tour within this fraction of the best score since the
 #: last restart may replace the current one.
 ACCEPT = 0.97
@@ -173,7 +178,8 @@ def _perturb_and_repair(problem, limit, t, m, stale, deadline, work, state):
     interior = m - 2
     out = np.zeros(len(scores), np.bool_)
     if interior > 0:
-        most = max(1, min(interior, 1 + interior * min(stale, GROW_OVER) // GROW_OVER))
+        grown = 1 + interior * min(stale, GROW_OVER) // GROW_OVER
+        most = max(1, min(interior, PERTURB_MAX, grown))
         size = integer(state, 1, most + 1)
         if uniform(state) < 0.5:
             first = integer(state, 1, interior - size + 2)
