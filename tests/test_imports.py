@@ -50,7 +50,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("fleet", ("fleet",)),
     ("io", ("io",)),
     ("experiments", ("experiments",)),
-    ("cli", ("cli", "cli_experiments", "cli_fleet", "cli_solving", "__main__")),
+    ("cli", ("cli", "cli_experiments", "cli_fleet", "cli_options", "cli_solving", "__main__")),
 ]
 
 
