@@ -386,8 +386,8 @@ def _check_method(
         engines.check(args.engine, field="--engine")
     if not extra:
         return
-    if methods.options(args.method) is None:  # forwarded to the engine (exact)
-        engine = args.engine or methods.defaults(args.method)["engine"]
+    engine = args.engine or methods.defaults(args.method).get("engine")
+    if methods.options(args.method) is None and engine is not None:  # forwarded (exact)
         engines.check_options(engine, extra, field=FIELD)
         check_kinds(extra, engines.defaults(engine))
     else:

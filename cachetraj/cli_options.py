@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import inspect
 import tomllib
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 from cachetraj.errors import InputError
@@ -46,7 +46,7 @@ def _value(text: str) -> Any:
         return text
 
 
-def check_kinds(options: dict[str, Any], defaults: dict[str, Any]) -> None:
+def check_kinds(options: Mapping[str, Any], defaults: Mapping[str, Any]) -> None:
     """Refuse a value of another kind than its option's default (switch, number, string);
     an option without a default, or whose default is ``None``, takes any value."""
     for key, value in options.items():

@@ -28,6 +28,7 @@ import functools
 import importlib
 import inspect
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from types import MappingProxyType
 from typing import Any
 
 from cachetraj.errors import InputError, check_choice, hint
@@ -119,7 +120,7 @@ class Registry:
         """The keyword options ``name`` declares; ``None`` if it forwards ``**options``."""
         return _declared(self.get(name))
 
-    def defaults(self, name: str) -> dict[str, Any]:
+    def defaults(self, name: str) -> Mapping[str, Any]:
         """Default of each keyword-only parameter of ``name``'s function
         (``inspect.Parameter.empty`` for one without)."""
         return _defaults(self.get(name))
@@ -178,9 +179,10 @@ class _FacetView(Registry):
 
 
 @functools.cache
-def _defaults(function: Callable[..., Any]) -> dict[str, Any]:
+def _defaults(function: Callable[..., Any]) -> Mapping[str, Any]:
     parameters = inspect.signature(function).parameters.values()
-    return {p.name: p.default for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY}
+    keyword = {p.name: p.default for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY}
+    return MappingProxyType(keyword)  # cached: read-only
 
 
 @functools.cache
