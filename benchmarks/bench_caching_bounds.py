@@ -42,11 +42,9 @@ from cachetraj.heuristics.ils import warm_up
 from cachetraj.models.utd import MODEL_SLACK
 from cachetraj.solvers.arrival_cuts import ArrivalWindows, violated_arrival_set
 from cachetraj.solvers.fractional import fractional_subtours
-from cachetraj.solvers.root_fixing import root_fixing
+from cachetraj.solvers.root_fixing import ARRIVAL_TOL, root_fixing
 
 RELAXATIONS = ("pairs", "pairs-arrival", "file-rows", "file-rows-arrival", "file-tours")
-#: Smallest violation of an arrival cut worth a row, in budgets (the engine's).
-ARRIVAL_TOL = 1e-4
 INF = highspy.kHighsInf
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from cachetraj import interrupt, report
+from cachetraj.cli_options import FIELD, check_kinds, parse_options
 from cachetraj.errors import InputError
 from cachetraj.interrupt import INTERRUPTED
 from cachetraj.outputs import json_safe
@@ -324,8 +325,6 @@ PROVING = ("exact", "highs-loop", "brute-force")
 def _solver(args: argparse.Namespace, catalogue: Any):
     """The solve to run, with the method, its options and the engine checked before any work
     starts (by the same registries as the Python API and the sweeps)."""
-    from cachetraj.cli_options import parse_options
-
     given = {"engine": args.engine, "workers": args.workers}
     options = {option: value for option, value in given.items() if value is not None}
     extra = parse_options(args.option)
@@ -375,8 +374,6 @@ def _check_method(
     """``--method`` registered, ``--engine`` and ``--workers`` (if given) options it takes,
     the engine registered, each ``--option`` one the method (or, if it forwards them, its
     engine) declares, of its default's kind."""
-    from cachetraj.cli_options import FIELD, check_kinds
-
     # the method's module is imported here, before the solve's output redirection: the
     # HiGHS loop's Pyomo output capture deadlocked when first imported inside it
     methods.get(args.method, field="--method")
