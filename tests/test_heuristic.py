@@ -204,6 +204,33 @@ def test_cutting_back_fits_the_budget(instance):
     assert set(cut.tolist()) <= set(t.tolist()) and cut[0] == t[0] and cut[-1] == t[-1]
 
 
+@settings(max_examples=150, deadline=None)
+@given(tiny_instances(max_n=10))
+def test_cheapest_stretch_is_the_least_score_run_that_fits(instance):
+    # judged against every run of consecutive locations, with lengths recomputed here
+    data = TourData.of(instance.times, instance.scores, instance.budget)
+    t = _shuffled_tour(instance, share=1.0)
+    budget = instance.budget + 1e-6
+    buf = tour_ops.buffer(t, instance.n)
+    m = tour_ops.drop_cheapest_stretch(data.times, data.scores, buf, len(t), budget)
+    cut = buf[:m]
+    runs = [
+        (float(instance.scores[t[a : b + 1]].sum()), a, b)
+        for a in range(1, len(t) - 1)
+        for b in range(a, len(t) - 1)
+        if _length(data.times, np.concatenate([t[:a], t[b + 1 :]])) <= budget + 1e-9
+    ]
+    if _length(data.times, t) <= budget or not runs:
+        assert cut.tolist() == t.tolist()
+        return
+    size = len(t) - len(cut)
+    first = next(p for p in range(len(cut)) if p == len(cut) - 1 or cut[p] != t[p])
+    assert cut.tolist() == np.concatenate([t[:first], t[first + size :]]).tolist()
+    lost = float(instance.scores[t[first : first + size]].sum())
+    assert lost == pytest.approx(min(run[0] for run in runs))
+    check(instance, instance.ids_of(cut))
+
+
 def test_improve_never_loses(tiny_closed):
     data = TourData.of(tiny_closed.times, tiny_closed.scores, tiny_closed.budget)
     buf = tour_ops.buffer(np.array([0, 1, 0]), tiny_closed.n)

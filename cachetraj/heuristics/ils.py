@@ -8,7 +8,8 @@ steps (cut back by lowest score per saved time at each), which lets valuable far
 in before the budget is tight. Each iteration perturbs the current tour (removes a random segment or
 random locations, then repairs it by noisy ratio insertion that keeps the removed locations
 out; or, in a share ``LOOSEN`` of the iterations, fills it up to a randomly loosened budget
-and cuts it back; or, in a share ``CHAIN``, inserts an unvisited location with its nearest
+and cuts it back, one location at a time or first by its cheapest run of consecutive
+locations; or, in a share ``CHAIN``, inserts an unvisited location with its nearest
 unvisited neighbours as one path and cuts the tour back) and descends to a local optimum of
 :func:`~cachetraj.heuristics.local_search.improve` (insertion, 2-opt, Or-opt, exchanges).
 A tour replaces the current one if its score is within ``ACCEPT`` of the best since the

@@ -36,6 +36,11 @@ FRESH_NOISE = 0.6
 LOOSEN = 0.3
 #: Largest relative budget increase of such a perturbation.
 LOOSEN_MAX = 0.4
+#: Share of those cut back first by the cheapest run of consecutive locations that fits
+#: (:func:`~.tour_ops.drop_cheapest_stretch`), then by lowest score per saved time. On
+#: OPLib at 200-400 nodes (52 instances x 8 seeds, 1 000 iterations each) the mean gap
+#: went from 0.961 % (none) to 0.782 % (0.25), 0.823 % (0.5) and 0.975 % (all).
+STRETCH = 0.25
 #: Share of perturbations that insert a chain of nearby unvisited locations.
 CHAIN = 0.2
 #: Largest number of locations in such a chain.
@@ -251,9 +256,13 @@ def _loosen_and_repair(problem, limit, t, m, deadline, work, state):
     # in a far region worth more than the cheap locations near the route; cutting it back
     # to the budget by lowest score per saved time keeps that region if it pays. Removal
     # moves alone cannot get there: every step that drops cheap locations loses score.
+    # Cutting one location at a time keeps the tour's shape; cutting the cheapest run of
+    # consecutive ones first gives up a whole stretch for the new region.
     times, _, scores, _ = problem
     looser = limit * (1 + uniform(state) * LOOSEN_MAX)
     m = improve(problem, looser, t, m, deadline, work, state)
+    if uniform(state) < STRETCH:
+        m = tour_ops.drop_cheapest_stretch(times, scores, t, m, limit)
     m = tour_ops.drop_until_fits(times, scores, t, m, limit)
     return improve(problem, limit, t, m, deadline, work, state)
 

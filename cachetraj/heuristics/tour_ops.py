@@ -551,6 +551,39 @@ def drop_until_fits(times, scores, t, m, budget):
 
 
 @jit
+def drop_cheapest_stretch(times, scores, t, m, budget):
+    """Remove the run of consecutive locations of least score whose shortcut fits ``budget``.
+
+    Of the runs whose removal brings the tour within ``budget``, the one that loses the
+    least score (the first of equals); the tour is unchanged if it fits already or no run
+    makes it fit. Scores are not negative, so for each first location the shortest run
+    that fits loses the least: a scan of the first locations, each ended at its first
+    fitting run.
+    """
+    lengths = np.zeros(m)  # along the tour, to each position
+    gathered = np.zeros(m)  # score of the locations after the start, up to each position
+    for h in range(1, m):
+        lengths[h] = lengths[h - 1] + times[t[h - 1], t[h]]
+        gathered[h] = gathered[h - 1] + scores[t[h]]
+    excess = lengths[m - 1] - budget
+    if excess <= 0:
+        return m
+    least, first, last = np.inf, -1, -1
+    for a in range(1, m - 1):
+        for b in range(a, m - 1):
+            if lengths[b + 1] - lengths[a - 1] - times[t[a - 1], t[b + 1]] >= excess:
+                if gathered[b] - gathered[a - 1] < least:
+                    least, first, last = gathered[b] - gathered[a - 1], a, b
+                break
+    if first < 0:
+        return m
+    size = last - first + 1
+    for p in range(first, m - size):
+        t[p] = t[p + size]
+    return m - size
+
+
+@jit
 def _three_cheapest(times, near, t, m, pos, c, scratch, top_cost, top_hop):
     # the three cheapest distinct hops for c among those next to its tour neighbours
     # (every hop if none is on the tour): one of them does not touch a leaving location
