@@ -84,12 +84,14 @@ def test_deep_search_of_one_tour_finds_the_mirror_path():
     # fleet exact engine proves 432 at radius 6 in about 5 s, too slow to repeat here)
     optimum = 2 * 6.0 * sum(8 - abs(y) for y in range(-8, 9))
     assert optimum == 768.0
+    # 200 rounds found it on 8 to 9 of seeds 0-9 (which ones depends on the single-tour
+    # search's random stream), 400 on all 10
     for seed in range(3):
-        found = fleet_heuristic(instance, fleet, max_rounds=200, seed=seed)
+        found = fleet_heuristic(instance, fleet, max_rounds=400, seed=seed)
         check_fleet_result(instance, fleet, found)
         assert found.score == pytest.approx(optimum)
         assert found.stats.get("best_by_deep", 0) >= 1  # the deep search found it
-    again = fleet_heuristic(instance, fleet, max_rounds=200, seed=2)
+    again = fleet_heuristic(instance, fleet, max_rounds=400, seed=2)
     assert again.tours == found.tours  # reproducible per seed
 
 

@@ -214,20 +214,20 @@ def test_cheapest_stretch_is_the_least_score_run_that_fits(instance):
     buf = tour_ops.buffer(t, instance.n)
     m = tour_ops.drop_cheapest_stretch(data.times, data.scores, buf, len(t), budget)
     cut = buf[:m]
-    runs = [
-        (float(instance.scores[t[a : b + 1]].sum()), a, b)
+    losses = [
+        float(instance.scores[t[a : b + 1]].sum())
         for a in range(1, len(t) - 1)
         for b in range(a, len(t) - 1)
         if _length(data.times, np.concatenate([t[:a], t[b + 1 :]])) <= budget + 1e-9
     ]
-    if _length(data.times, t) <= budget or not runs:
+    if _length(data.times, t) <= budget or not losses:
         assert cut.tolist() == t.tolist()
         return
     size = len(t) - len(cut)
     first = next(p for p in range(len(cut)) if p == len(cut) - 1 or cut[p] != t[p])
     assert cut.tolist() == np.concatenate([t[:first], t[first + size :]]).tolist()
     lost = float(instance.scores[t[first : first + size]].sum())
-    assert lost == pytest.approx(min(run[0] for run in runs))
+    assert lost == pytest.approx(min(losses))
     check(instance, instance.ids_of(cut))
 
 
