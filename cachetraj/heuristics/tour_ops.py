@@ -572,8 +572,9 @@ def drop_cheapest_stretch(times, scores, t, m, budget):
     for a in range(1, m - 1):
         for b in range(a, m - 1):
             if lengths[b + 1] - lengths[a - 1] - times[t[a - 1], t[b + 1]] >= excess:
-                if gathered[b] - gathered[a - 1] < least:
-                    least, first, last = gathered[b] - gathered[a - 1], a, b
+                lost = gathered[b] - gathered[a - 1]
+                if lost < least:
+                    least, first, last = lost, a, b
                 break
     if first < 0:
         return m
